@@ -284,7 +284,7 @@ def run_dompc(n: int, steps: int, budget: float, soft: bool, plant, w, x0) -> di
         iters.append(int(st.get("iter_count", -1)))
         status.append(str(st.get("return_status", "?")))
         failures += not bool(st.get("success", False))
-        xn, _, yk, _ = plant(xk, [], float(np.asarray(uk).reshape(-1)[0]), w[k], w[k + 1])
+        xn, _, yk, _, _ = plant(xk, [], float(np.asarray(uk).reshape(-1)[0]), w[k], w[k + 1])
         yk = np.asarray(yk).reshape(-1)
         acc.append(yk[0])
         tire.append(yk[1])

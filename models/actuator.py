@@ -54,6 +54,10 @@ class SemiActiveActuator:
     lag: float = 0.0
     delay: float = 0.0
 
+    #: the force is set once per sample and held (no continuous internal states)
+    continuous = False
+    command_name = "damping [N·s/m]"
+
     def __post_init__(self):
         check_fields(self, nonnegative=("b_min", "b_max", "lag", "delay"))
         if self.b_max < self.b_min:
@@ -84,8 +88,7 @@ class SemiActiveActuator:
         d = self.delay_samples(dt)
         if d == 0 and self.lag == 0.0:
             return self.delivered_force(u_demand, v_rel), a
-        b_cmd = ca.fmin(ca.fmax(-u_demand * v_rel / (v_rel * v_rel + _EPS * _EPS), self.b_min),
-                        self.b_max)
+        b_cmd = self.coefficient(u_demand, v_rel)
         line = [a[i] for i in range(d)]
         arriving = line[0] if d else b_cmd
         line_next = line[1:] + [b_cmd] if d else []
@@ -94,6 +97,11 @@ class SemiActiveActuator:
             b_next = b + (1.0 - math.exp(-dt / self.lag)) * (arriving - b)
             return -b * v_rel, ca.vertcat(*line_next, b_next)
         return -arriving * v_rel, ca.vertcat(*line_next)
+
+    def coefficient(self, u, v_rel):
+        """The damping coefficient ``b = −u·v/(v² + ε²)`` [N·s/m] of a delivered force ``u``,
+        clipped to ``[b_min, b_max]`` (``b_min`` at ``v = 0``): the actuator's command."""
+        return ca.fmin(ca.fmax(-u * v_rel / (v_rel * v_rel + _EPS * _EPS), self.b_min), self.b_max)
 
     def function(self) -> ca.Function:
         """``semiactive_actuator(u_demand, v_rel) -> u`` as a named CasADi function."""

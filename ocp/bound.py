@@ -277,6 +277,9 @@ def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,
     if reason:
         raise ValueError(f"the bound needs the exact discretisation: {reason}")
     actuators = tuple(actuators) if actuators is not None else vehicle.default_actuators()
+    if any(a.continuous for a in actuators):
+        raise ValueError("the clairvoyant bound is posed for ideal semi-active actuators "
+                         "(damping in [b_min, b_max]); an MR damper's states are not in it")
 
     # the passive run: validates the input as simulate does, and scales the problem
     start = time.perf_counter()
@@ -365,7 +368,8 @@ def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,
     }
     result = SimulationResult(
         t=passive.t.copy(), x=x_all, road=w[:-1], outputs=outputs, u=u_opt,
-        u_demand=u_opt.copy(), state_names=vehicle.state_names,
+        u_demand=u_opt.copy(), commands=b_opt.copy(),
+        command_names=tuple(a.command_name for a in actuators), state_names=vehicle.state_names,
         force_names=vehicle.force_names, metrics=compute_metrics(vehicle, outputs, u_opt, dt),
         info=info)
     return BoundResult(result=result, b=b_opt, x_final=x_opt[-1], status=status,

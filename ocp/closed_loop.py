@@ -1,83 +1,231 @@
 """Assembly of plant ⊕ actuators ⊕ controller law ⊕ road samples into CasADi functions.
 
-One sample of the closed loop, ``closed_loop_step(x, c, w0, w1)``:
+One sample of the closed loop, ``closed_loop_step(x, c, a, w0, w1)``:
 
 1. the controller law demands ``u* = law(x, w0, c)`` and updates its state ``c``;
-2. each semi-active actuator delivers ``u_i = clip(u*_i, dissipative interval at v_rel,i)``
-   (or, with response dynamics, ``−b_i·v_rel,i`` from its lagged coefficient, state ``a``);
-3. the outputs ``y = outputs(x, u, w0)`` are read at the sample (with the applied force);
-4. the plant integrates to ``x_next = plant_step(x, u, w0, w1)``.
+2. each actuator turns the demand into what it does over the sample:
+
+   * an ideal semi-active actuator delivers ``u_i = clip(u*_i, dissipative interval at
+     v_rel,i)`` (or, with response dynamics, ``−b_i·v_rel,i`` from its lagged
+     coefficient, state ``a``), held over the sample;
+   * an MR damper (:class:`models.mr_actuator.MRDamperActuator`, ``continuous``) gets a
+     command voltage from its inverse model, held over the sample, while its force
+     follows its internal states (part of ``a``), which evolve with the car;
+3. the outputs ``y = outputs(x, u, w0)`` are read at the sample (with the force applied
+   at its start);
+4. the plant integrates to ``x_next``: with held forces by the integrator's one-sample
+   ``plant_step(x, u, w0, w1)``; with an MR damper the car and the damper states are
+   integrated together, ``substeps`` steps of the integrator's :meth:`ode_step` per
+   sample (the damper states are stiff: the default integrator is the L-stable Rodas4).
 
 :func:`horizon_function` maps that step over ``N`` samples with ``mapaccum`` into ONE
 whole-horizon function, which :mod:`ocp.codegen` compiles to C.
 :func:`plant_function` is the same loop without the controller (stepping mode).
+Every function also returns each actuator's ``command``: the damping coefficient an
+ideal actuator applies [N·s/m], the voltage an MR damper is sent [V].
 """
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["closed_loop_step", "plant_function", "horizon_function", "actuator_state0"]
+__all__ = ["closed_loop_step", "plant_function", "horizon_function", "actuator_state0",
+           "has_continuous", "coupled_substep"]
 
 
 def actuator_state0(actuators, dt: float) -> np.ndarray:
-    """Initial state of all actuators (their delay lines and lagged coefficients)."""
+    """Initial state of all actuators (delay lines, lagged coefficients, damper states)."""
     return np.array([v for a in actuators for v in a.initial_state(dt)], dtype=float)
 
 
-def _delivered(vehicle, actuators, x, a, u_demand, dt):
-    v = vehicle.damper_velocity(x)
-    forces, a_next, start = [], [], 0
-    for i, act in enumerate(actuators):
+def has_continuous(actuators) -> bool:
+    """Whether an actuator's force follows continuous internal states (an MR damper)."""
+    return any(a.continuous for a in actuators)
+
+
+def _slices(actuators, dt: float):
+    start = 0
+    for act in actuators:
         n = act.state_size(dt)
-        u_i, a_i = act.step(u_demand[i], v[i], a[start:start + n], dt)
+        yield act, slice(start, start + n)
+        start += n
+
+
+def _held(vehicle, actuators, x, a, u_demand, dt):
+    """Ideal actuators: delivered forces, next states and commands (coefficients)."""
+    v = vehicle.damper_velocity(x)
+    forces, a_next, commands = [], [], []
+    for i, (act, sl) in enumerate(_slices(actuators, dt)):
+        u_i, a_i = act.step(u_demand[i], v[i], a[sl], dt)
         forces.append(u_i)
         a_next.append(a_i)
-        start += n
-    return ca.vertcat(*forces), ca.vertcat(*a_next)
+        commands.append(act.coefficient(u_i, v[i]))
+    return ca.vertcat(*forces), ca.vertcat(*a_next), ca.vertcat(*commands)
 
 
-def plant_function(vehicle, actuators, integrator, dt: float) -> ca.Function:
-    """``plant(x, a, u_demand, w0, w1) -> (x_next, a_next, y, u)``: actuators (state
-    ``a``, empty for ideal ones) + plant over one sample."""
-    step = integrator.step_function(vehicle, dt)
-    x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)
-    a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
-    w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
-    u, a_next = _delivered(vehicle, actuators, x, a, ud, dt)
-    f = ca.Function("plant", [x, a, ud, w0, w1],
-                    [step(x, u, w0, w1), a_next, vehicle.outputs(x, u, w0), u],
-                    ["x", "a", "u_demand", "w0", "w1"], ["x_next", "a_next", "y", "u"])
+def _continuous_states(actuators, dt: float) -> int:
+    return sum(act.state_size(dt) for act in actuators if act.continuous)
+
+
+def _forces(vehicle, actuators, x, zc, p):
+    """Forces on the car: MR dampers' from their states ``zc`` and command ``p_i``, held
+    ones equal to ``p_i``."""
+    v, s = vehicle.damper_velocity(x), vehicle.damper_stroke(x)
+    forces, start = [], 0
+    for i, act in enumerate(actuators):
+        if act.continuous:
+            n = act.damper.nz
+            forces.append(act.force(s[i], v[i], zc[start:start + n], p[i]))
+            start += n
+        else:
+            forces.append(p[i])
+    return ca.vertcat(*forces)
+
+
+def coupled_substep(vehicle, actuators, integrator, h: float, dt: float) -> ca.Function:
+    """``substep(X, p, wa, wb) -> X_next``: one integrator step ``h`` [s] of the car and the
+    MR dampers' internal states together, ``X = [x; z]``, with the per-actuator parameter
+    ``p`` (command voltage of an MR damper, force of a held actuator) and the road linear
+    from ``wa`` to ``wb`` over the step."""
+    nx, nzc = vehicle.nx, _continuous_states(actuators, dt)
+    p, wa, wb = ca.SX.sym("p", vehicle.nu), ca.SX.sym("wa"), ca.SX.sym("wb")
+
+    def rhs(t, X):
+        x, zc = X[:nx], X[nx:]
+        u = _forces(vehicle, actuators, x, zc, p)
+        v, s = vehicle.damper_velocity(x), vehicle.damper_stroke(x)
+        rates, start = [], 0
+        for i, act in enumerate(actuators):
+            if act.continuous:
+                n = act.damper.nz
+                rates.append(act.rate(s[i], v[i], zc[start:start + n], p[i]))
+                start += n
+        return ca.vertcat(vehicle.ode(x, u, wa + (wb - wa) * t / h), *rates)
+
+    X, X_next = integrator.ode_step(rhs, nx + nzc, h)
+    # never inlined: a sample's substeps call one compiled step instead of repeating it
+    f = ca.Function("coupled_substep", [X, p, wa, wb], [X_next],
+                    ["X", "p", "wa", "wb"], ["X_next"], {"never_inline": True})
     assert not f.has_free()
     return f
 
 
-def closed_loop_step(vehicle, actuators, law, integrator, dt: float) -> ca.Function:
-    """``closed_loop_step(x, c, a, w0, w1) -> (x_next, c_next, a_next, y, u, u_demand)``."""
-    plant = plant_function(vehicle, actuators, integrator, dt)
+def _actuation(vehicle, actuators, dt) -> ca.Function:
+    """``actuation(x, a, u_demand) -> (p, a_held, u, command)`` at the start of a sample
+    for a loop with MR dampers: the per-actuator parameter of :func:`coupled_substep`,
+    the next states of the held actuators, the forces and the commands."""
+    x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)
+    a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
+    v, s = vehicle.damper_velocity(x), vehicle.damper_stroke(x)
+    p, a_held, zc, commands = [], [], [], []
+    for i, (act, sl) in enumerate(_slices(actuators, dt)):
+        if act.continuous:
+            volt = act.command(ud[i], s[i], v[i], a[sl], dt)
+            p.append(volt)
+            zc.append(a[sl])
+            commands.append(volt)
+        else:
+            u_i, a_i = act.step(ud[i], v[i], a[sl], dt)
+            p.append(u_i)
+            a_held.append(a_i)
+            commands.append(act.coefficient(u_i, v[i]))
+    p = ca.vertcat(*p)
+    u = _forces(vehicle, actuators, x, ca.vertcat(*zc), p)
+    f = ca.Function("actuation", [x, a, ud], [p, ca.vertcat(*a_held), u, ca.vertcat(*commands)],
+                    ["x", "a", "u_demand"], ["p", "a_held", "u", "command"])
+    assert not f.has_free()
+    return f
+
+
+def _coupled_plant(vehicle, actuators, integrator, dt, substeps):
+    actuation = _actuation(vehicle, actuators, dt)
+    sub = coupled_substep(vehicle, actuators, integrator, dt / substeps, dt)
+    x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)
+    a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
+    w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
+    p, a_held, u, command = actuation(x, a, ud)
+    zc = ca.vertcat(*[a[sl] for act, sl in _slices(actuators, dt) if act.continuous])
+    X = ca.vertcat(x, zc)
+    for k in range(substeps):
+        X = sub(X, p, w0 + (w1 - w0) * (k / substeps), w0 + (w1 - w0) * ((k + 1) / substeps))
+    x_next, zc_next = X[:vehicle.nx], X[vehicle.nx:]
+    parts, c_start, h_start = [], 0, 0
+    for act, sl in _slices(actuators, dt):
+        n = sl.stop - sl.start
+        if act.continuous:
+            parts.append(zc_next[c_start:c_start + n])
+            c_start += n
+        elif n:
+            parts.append(a_held[h_start:h_start + n])
+            h_start += n
+    return ca.Function("plant", [x, a, ud, w0, w1],
+                       [x_next, ca.vertcat(*parts), vehicle.outputs(x, u, w0), u, command],
+                       ["x", "a", "u_demand", "w0", "w1"],
+                       ["x_next", "a_next", "y", "u", "command"])
+
+
+def plant_function(vehicle, actuators, integrator, dt: float, substeps: int = 1) -> ca.Function:
+    """``plant(x, a, u_demand, w0, w1) -> (x_next, a_next, y, u, command)``: actuators
+    (state ``a``, empty for ideal ones) + plant over one sample. ``substeps`` integrator
+    steps per sample apply to a loop with an MR damper (a held force is integrated in one
+    step: exactly by zoh)."""
+    if has_continuous(actuators):
+        f = _coupled_plant(vehicle, actuators, integrator, dt, substeps)
+    else:
+        step = integrator.step_function(vehicle, dt)
+        x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)
+        a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
+        w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
+        u, a_next, command = _held(vehicle, actuators, x, a, ud, dt)
+        f = ca.Function("plant", [x, a, ud, w0, w1],
+                        [step(x, u, w0, w1), a_next, vehicle.outputs(x, u, w0), u, command],
+                        ["x", "a", "u_demand", "w0", "w1"],
+                        ["x_next", "a_next", "y", "u", "command"])
+    assert not f.has_free()
+    return f
+
+
+def closed_loop_step(vehicle, actuators, law, integrator, dt: float,
+                     substeps: int = 1) -> ca.Function:
+    """``closed_loop_step(x, c, a, w0, w1) -> (x_next, c_next, a_next, y, u, u_demand,
+    command)``."""
+    plant = plant_function(vehicle, actuators, integrator, dt, substeps)
     x, w0, w1 = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w0"), ca.SX.sym("w1")
     c = ca.SX.sym("c", law.function.size1_in(2))
     a = ca.SX.sym("a", plant.size1_in(1))
     ud, c_next = law.function(x, w0, c)
-    x_next, a_next, y, u = plant(x, a, ud, w0, w1)
-    f = ca.Function("closed_loop_step", [x, c, a, w0, w1], [x_next, c_next, a_next, y, u, ud],
+    x_next, a_next, y, u, command = plant(x, a, ud, w0, w1)
+    f = ca.Function("closed_loop_step", [x, c, a, w0, w1],
+                    [x_next, c_next, a_next, y, u, ud, command],
                     ["x", "c", "a", "w0", "w1"],
-                    ["x_next", "c_next", "a_next", "y", "u", "u_demand"])
+                    ["x_next", "c_next", "a_next", "y", "u", "u_demand", "command"])
     assert not f.has_free()
     return f
 
 
 def horizon_function(step: ca.Function, n_steps: int) -> ca.Function:
-    """``closed_loop(x0, c0, a0, W0, W1) -> (X, C, A, Y, U, Ud)`` over ``n_steps`` samples.
+    """``closed_loop(x0, c0, a0, W0, W1) -> (X, C, A, Y, U, Ud, Command)`` over ``n_steps``
+    samples.
 
     ``W0``/``W1`` are ``1×N`` rows of the road at the start/end of each sample; ``X``
-    holds ``x_1 … x_N`` column-wise, ``Y``, ``U`` and ``Ud`` the outputs and forces at
-    ``t_0 … t_{N−1}``.
+    holds ``x_1 … x_N`` column-wise, ``Y``, ``U``, ``Ud`` and ``Command`` the outputs,
+    forces and actuator commands at ``t_0 … t_{N−1}``. An empty law or actuator state is
+    left out of the ``mapaccum`` (CasADi builds an empty accumulator ~100× slower).
     """
-    mapped = step.mapaccum("closed_loop_map", n_steps, [0, 1, 2], [0, 1, 2])
+    kept = [i for i in (0, 1, 2) if step.size1_in(i) > 0]
+    sx = [ca.SX.sym(step.name_in(i), step.size1_in(i)) for i in range(5)]
+    out = step(*sx)
+    inner = ca.Function("closed_loop_sample", [sx[i] for i in kept] + sx[3:],
+                        [out[i] for i in kept] + list(out[3:]))
+    mapped = inner.mapaccum("closed_loop_map", n_steps, list(range(len(kept))),
+                            list(range(len(kept))))
     x0 = ca.MX.sym("x0", step.size1_in(0))
     c0 = ca.MX.sym("c0", step.size1_in(1))
     a0 = ca.MX.sym("a0", step.size1_in(2))
     w0, w1 = ca.MX.sym("W0", 1, n_steps), ca.MX.sym("W1", 1, n_steps)
-    return ca.Function("closed_loop", [x0, c0, a0, w0, w1], mapped(x0, c0, a0, w0, w1),
-                       ["x0", "c0", "a0", "W0", "W1"], ["X", "C", "A", "Y", "U", "U_demand"])
+    res = mapped(*[(x0, c0, a0)[i] for i in kept], w0, w1)
+    accumulated = iter(res[:len(kept)])
+    states = [next(accumulated) if i in kept else ca.MX(0, n_steps) for i in (0, 1, 2)]
+    return ca.Function("closed_loop", [x0, c0, a0, w0, w1], states + list(res[len(kept):]),
+                       ["x0", "c0", "a0", "W0", "W1"],
+                       ["X", "C", "A", "Y", "U", "U_demand", "Command"])

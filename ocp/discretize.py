@@ -9,8 +9,11 @@ Every integrator turns a vehicle into the named one-step function
   (:meth:`models.vehicles.LinearModel.discretize`, a matrix exponential);
 * ``rk4`` — classical fourth-order Runge–Kutta, for nonlinear plants.
 
-Further integrators (the implicit collocation step for stiff dampers) register
-themselves with :func:`register_integrator`.
+A one-step method for a general ODE (:meth:`Integrator.ode_step`) also integrates the
+car coupled with the internal states of an MR damper (:mod:`ocp.closed_loop`), where the
+force is not held but follows the damper's state. The implicit methods for those stiff
+states (Radau IIA, Rodas4 in :mod:`ocp.implicit`) register themselves with
+:func:`register_integrator`.
 """
 from __future__ import annotations
 
@@ -26,10 +29,22 @@ class Integrator(ABC):
     """How one sample of the plant is integrated."""
 
     name: str
+    #: True for a method whose stability region is bounded (the step-size check applies)
+    explicit: bool = False
 
     @abstractmethod
+    def ode_step(self, rhs, nx: int, h: float):
+        """One step ``h`` [s] of ``ẋ = rhs(t, x)`` (``t`` from the step start) as CasADi
+        SX: returns the state symbol ``x`` and the expression of ``x_next``."""
+
     def step_function(self, vehicle, dt: float) -> ca.Function:
-        """``plant_step(x, u, w0, w1) -> x_next`` for sample time ``dt`` [s]."""
+        """``plant_step(x, u, w0, w1) -> x_next`` for sample time ``dt`` [s]: one
+        :meth:`ode_step` with ``u`` held and the road linear from ``w0`` to ``w1``."""
+        u, w0, w1 = ca.SX.sym("u", vehicle.nu), ca.SX.sym("w0"), ca.SX.sym("w1")
+        x, x_next = self.ode_step(lambda t, xx: vehicle.ode(xx, u, w0 + (w1 - w0) * t / dt),
+                                  vehicle.nx, dt)
+        return ca.Function("plant_step", [x, u, w0, w1], [x_next],
+                           ["x", "u", "w0", "w1"], ["x_next"])
 
     def supports(self, vehicle) -> str | None:
         """``None`` if this integrator can integrate ``vehicle``, else the reason why not."""
@@ -40,6 +55,10 @@ class ExactZOH(Integrator):
     """Exact discretisation of a linear plant (force held, road first-order hold)."""
 
     name = "zoh"
+
+    def ode_step(self, rhs, nx: int, h: float):
+        raise ValueError("the exact zoh discretisation needs a linear plant with the force "
+                         "held; a car with an MR damper is nonlinear (use rodas4 or rk4)")
 
     def supports(self, vehicle) -> str | None:
         if not vehicle.is_linear:
@@ -60,18 +79,15 @@ class RK4(Integrator):
     """Classical Runge–Kutta 4 with the road linearly interpolated inside the sample."""
 
     name = "rk4"
+    explicit = True
 
-    def step_function(self, vehicle, dt: float) -> ca.Function:
-        x, u = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u", vehicle.nu)
-        w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
-        f, wm = vehicle.ode, 0.5 * (w0 + w1)
-        k1 = f(x, u, w0)
-        k2 = f(x + 0.5 * dt * k1, u, wm)
-        k3 = f(x + 0.5 * dt * k2, u, wm)
-        k4 = f(x + dt * k3, u, w1)
-        x_next = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return ca.Function("plant_step", [x, u, w0, w1], [x_next],
-                           ["x", "u", "w0", "w1"], ["x_next"])
+    def ode_step(self, rhs, nx: int, h: float):
+        x = ca.SX.sym("x", nx)
+        k1 = rhs(0.0, x)
+        k2 = rhs(0.5 * h, x + 0.5 * h * k1)
+        k3 = rhs(0.5 * h, x + 0.5 * h * k2)
+        k4 = rhs(h, x + h * k3)
+        return x, x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 _INTEGRATORS: dict[str, Integrator] = {}

@@ -143,7 +143,7 @@ def tuning_objective_function(vehicle, actuators, initial: FuzzySettings, dt: fl
     vn = ca.fmin(ca.fmax(x[ivs] / v_scale, -1.0), 1.0)
     centres = ca.vertcat(-1.0, -pm, -ps, 0.0, ps, pm, 1.0)
     u_demand = f_max * surface_expression(xn, vn, initial.input_centres, sigma, centres)
-    x_next, _, y, _ = plant(x, ca.DM(0, 1), u_demand, wk[0], wk[1])  # ideal actuators
+    x_next, _, y, _, _ = plant(x, ca.DM(0, 1), u_demand, wk[0], wk[1])  # ideal actuators
     step = ca.Function("fuzzy_tuning_step", [x, wk, p], [x_next, ca.vertcat(y[i_acc], y[i_tyre])])
     loop = step.mapaccum("fuzzy_tuning_loop", n_steps, 1)
 

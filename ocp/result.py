@@ -26,12 +26,15 @@ class SimulationResult:
     outputs : dict of str -> ndarray
         The vehicle's named outputs at ``t`` (SI).
     u, u_demand : ndarray, shape (N, nu)
-        Applied and demanded controllable forces [N].
+        Applied (at the sample) and demanded controllable forces [N].
+    commands : ndarray, shape (N, nu)
+        What each actuator was told over the sample: the damping coefficient of an ideal
+        actuator [N·s/m], the voltage of an MR damper [V] (``command_names``).
     metrics : dict of str -> float
         See :mod:`ocp.metrics`.
     info : dict
-        vehicle, controller, road, dt, integrator, mode, backend, cache_hit,
-        build_seconds, run_seconds, fallbacks (samples that used a fallback law).
+        vehicle, controller, road, dt, integrator, substeps, actuators, mode, backend,
+        cache_hit, build_seconds, run_seconds, fallbacks (samples that used a fallback law).
     """
 
     t: np.ndarray
@@ -40,6 +43,8 @@ class SimulationResult:
     outputs: dict
     u: np.ndarray
     u_demand: np.ndarray
+    commands: np.ndarray
+    command_names: tuple
     state_names: tuple
     force_names: tuple
     metrics: dict
@@ -57,6 +62,7 @@ class SimulationResult:
         for i, name in enumerate(self.force_names):
             cols[f"{name} [N]"] = self.u[:, i]
             cols[f"{name}_demand [N]"] = self.u_demand[:, i]
+            cols[f"{name}_{self.command_names[i]}"] = self.commands[:, i]
         return cols
 
     def to_csv(self, path) -> None:

@@ -21,14 +21,21 @@ from controllers.passive import Passive
 from models._validation import check_positive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import actuator_state0, closed_loop_step, horizon_function, plant_function
+from ocp.closed_loop import (actuator_state0, closed_loop_step, has_continuous, horizon_function,
+                             plant_function)
 from ocp.codegen import build, build_cached, generated_source
 from ocp.discretize import get_integrator
+from ocp.implicit import Rodas4  # noqa: F401  (importing registers radau and rodas4)
 from ocp.metrics import compute_metrics
 from ocp.result import SimulationResult
 from ocp.stability import check_step_size
 
-__all__ = ["simulate", "SimulationError"]
+__all__ = ["simulate", "SimulationError", "MR_SUBSTEP"]
+
+#: default largest integrator step [s] inside a sample when an MR damper is in the loop
+#: (quarter car + Spencer, ISO C, Rodas4: 3e-6 relative RMS error in body acceleration
+#: against scipy's Radau at rtol 1e-11; tests/test_mr_car.py)
+MR_SUBSTEP = 1e-4
 
 
 class SimulationError(RuntimeError):
@@ -73,6 +80,42 @@ def _sample(road, dt: float, n: int) -> np.ndarray:
 _sample_cached = lru_cache(maxsize=64)(_sample)
 
 
+def _choose_integration(vehicle, actuators, integrator, substeps, dt):
+    """The integrator (default: zoh for a linear car, rk4 for a nonlinear one, rodas4 with
+    an MR damper) and the substeps per sample."""
+    coupled = has_continuous(actuators)
+    default = "rodas4" if coupled else ("zoh" if vehicle.is_linear else "rk4")
+    scheme = get_integrator(integrator or default)
+    if coupled:
+        if scheme.name == "zoh":
+            raise ValueError("zoh integrates a held force exactly; with an MR damper the "
+                             "force follows the damper's states: use rodas4 (the default)")
+        if substeps is None:
+            substeps = max(1, int(np.ceil(dt / MR_SUBSTEP - 1e-9)))
+    elif substeps is not None:
+        raise ValueError("substeps apply to a car with an MR damper (a held force is "
+                         "integrated over the whole sample)")
+    else:
+        substeps = 1
+        reason = scheme.supports(vehicle)
+        if reason:
+            raise ValueError(reason)
+    if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    return scheme, int(substeps)
+
+
+def _check_command_input(actuators, controller) -> None:
+    passive = isinstance(controller, Passive) and controller.damping == 0.0
+    for act in actuators:
+        if act.continuous and not act.controllable and not passive:
+            raise ValueError(
+                f"the {act.damper.name} damper model has no voltage input (its parameters "
+                f"are fitted at one current), so it runs passive: a {controller.label} "
+                f"controller cannot act on it; use the passive controller or the spencer "
+                f"damper")
+
+
 def _equilibrium(vehicle, w0: float) -> np.ndarray:
     """Static equilibrium on a road at height ``w0``: ``A x + L w0 = 0`` (linearised)."""
     lin = vehicle.linear
@@ -81,7 +124,7 @@ def _equilibrium(vehicle, w0: float) -> np.ndarray:
 
 def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0,
              dt: float = 1e-3, integrator: str | None = None, actuators=None,
-             mode: str | None = None, backend: str = "auto", cache_dir=None,
+             substeps: int | None = None, mode: str | None = None, backend: str = "auto", cache_dir=None,
              compiler: str | None = None, x0=None, progress: bool = False) -> SimulationResult:
     """Simulate a vehicle with a controller over a road.
 
@@ -97,10 +140,17 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         Run length and sample time [s]; the run has ``round(duration / dt)`` samples
         (``info["duration"]`` is the length simulated).
     integrator : str, optional
-        ``"zoh"`` (exact, linear plants; the default for them) or ``"rk4"`` (the
-        default otherwise), or any registered one.
-    actuators : tuple of SemiActiveActuator, optional
-        One per controllable force; default ``vehicle.default_actuators()``.
+        ``"zoh"`` (exact, linear plants with held forces; the default for them),
+        ``"rk4"`` (the default for a nonlinear car), ``"rodas4"`` (L-stable Rosenbrock;
+        the default with an MR damper, whose internal states are stiff), ``"radau"``,
+        or any registered one.
+    actuators : tuple, optional
+        One per controllable force: :class:`~models.actuator.SemiActiveActuator` (ideal)
+        or :class:`~models.mr_actuator.MRDamperActuator`; default
+        ``vehicle.default_actuators()``.
+    substeps : int, optional
+        Integrator steps per sample with an MR damper (default: steps of at most
+        :data:`MR_SUBSTEP`); not used otherwise.
     mode : {"horizon", "stepping"}, optional
         Default ``"horizon"`` for a :class:`Controller`, ``"stepping"`` for a
         :class:`NumericController` (which supports only that).
@@ -128,11 +178,9 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
                          f"got {len(actuators)} actuator(s)")
     n = _time_grid(duration, dt)
     _check_road_resolution(road, dt)
-    scheme = get_integrator(integrator or ("zoh" if vehicle.is_linear else "rk4"))
-    reason = scheme.supports(vehicle)
-    if reason:
-        raise ValueError(reason)
-    check_step_size(scheme, vehicle, actuators, dt)
+    scheme, substeps = _choose_integration(vehicle, actuators, integrator, substeps, dt)
+    check_step_size(scheme, vehicle, actuators, dt, substeps)
+    _check_command_input(actuators, controller)
     if isinstance(controller, NumericController):
         mode = mode or "stepping"
         if mode != "stepping":
@@ -149,8 +197,8 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
     if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
     run = _run_horizon if mode == "horizon" else _run_stepping
-    x, y, u, ud, fallbacks, b, run_seconds = run(
-        vehicle, actuators, controller, scheme, dt, n, w, x0,
+    x, y, u, ud, cmd, fallbacks, b, run_seconds = run(
+        vehicle, actuators, controller, scheme, substeps, dt, n, w, x0,
         dict(backend=backend, cache_dir=cache_dir, compiler=compiler), progress)
 
     outputs = {name: y[:, i] for i, name in enumerate(vehicle.output_names)}
@@ -161,7 +209,8 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
                               f"({controller.label}, {road.describe()}, dt = {dt:g} s)")
     info = {
         "vehicle": vehicle.name, "controller": controller.label, "road": road.describe(),
-        "duration": n * dt, "dt": dt, "integrator": scheme.name, "mode": mode,
+        "duration": n * dt, "dt": dt, "integrator": scheme.name, "substeps": substeps,
+        "actuators": ", ".join(getattr(a, "label", "ideal") for a in actuators), "mode": mode,
         "backend": b.backend, "cache_hit": b.cache_hit, "build_seconds": b.seconds,
         "run_seconds": run_seconds, "fallbacks": fallbacks,
     }
@@ -171,26 +220,29 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         info.update(controller.run_info())
     return SimulationResult(
         t=t_full[:-1], x=x, road=w[:-1].copy(), outputs=outputs, u=u, u_demand=ud,
+        commands=cmd, command_names=tuple(a.command_name for a in actuators),
         state_names=vehicle.state_names, force_names=vehicle.force_names,
         metrics=compute_metrics(vehicle, outputs, u, dt), info=info)
 
 
-def _run_horizon(vehicle, actuators, controller, scheme, dt, n, w, x0, build_opts, progress):
+def _run_horizon(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,
+                 progress):
     law = controller.law(vehicle, dt, actuators)
-    step = closed_loop_step(vehicle, actuators, law, scheme, dt)
+    step = closed_loop_step(vehicle, actuators, law, scheme, dt, substeps)
     key = generated_source(step) + f"\nhorizon_function(step, {n})".encode()
     b = build_cached("closed_loop", key, lambda: horizon_function(step, n), **build_opts)
     start = time.perf_counter()
     a0 = actuator_state0(actuators, dt)
-    X, _, _, Y, U, UD = (np.array(m, dtype=float)
-                         for m in b.function(x0, law.c0, a0, w[:-1][None, :], w[1:][None, :]))
+    X, _, _, Y, U, UD, CMD = (np.array(m, dtype=float) for m in
+                              b.function(x0, law.c0, a0, w[:-1][None, :], w[1:][None, :]))
     run_seconds = time.perf_counter() - start
     x = np.vstack([x0[None, :], X[:, :-1].T])
-    return x, Y.T, U.T, UD.T, 0, b, run_seconds
+    return x, Y.T, U.T, UD.T, CMD.T, 0, b, run_seconds
 
 
-def _run_stepping(vehicle, actuators, controller, scheme, dt, n, w, x0, build_opts, progress):
-    b = build(plant_function(vehicle, actuators, scheme, dt), **build_opts)
+def _run_stepping(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,
+                  progress):
+    b = build(plant_function(vehicle, actuators, scheme, dt, substeps), **build_opts)
     plant = b.function
     if isinstance(controller, NumericController):
         controller.start(vehicle, dt, actuators, w)
@@ -208,15 +260,17 @@ def _run_stepping(vehicle, actuators, controller, scheme, dt, n, w, x0, build_op
     y = np.empty((n, len(vehicle.output_names)))
     u = np.empty((n, vehicle.nu))
     ud = np.empty((n, vehicle.nu))
+    cmd = np.empty((n, vehicle.nu))
     xk, ak = x0, actuator_state0(actuators, dt)
     start = time.perf_counter()
     for k in tqdm(range(n), disable=None if progress else True, desc=controller.label, unit="step",
                   leave=False):
         x[k] = xk
         ud[k] = demand(k, xk, w[k])
-        xn, ak, yk, uk = plant(xk, ak, ud[k], w[k], w[k + 1])
+        xn, ak, yk, uk, ck = plant(xk, ak, ud[k], w[k], w[k + 1])
         y[k], u[k] = np.asarray(yk).reshape(-1), np.asarray(uk).reshape(-1)
+        cmd[k] = np.asarray(ck).reshape(-1)
         xk = np.asarray(xn).reshape(-1)
     run_seconds = time.perf_counter() - start
     fallbacks = controller.fallback_count() if isinstance(controller, NumericController) else 0
-    return x, y, u, ud, fallbacks, b, run_seconds
+    return x, y, u, ud, cmd, fallbacks, b, run_seconds

@@ -11,6 +11,14 @@ instability (RK4 on a stiff model) and a force update too slow for the wheel. A
 sampled loop can be stable again at a very coarse step that no longer resolves the
 plant, so the Nyquist frequency ``1/(2 dt)`` must also exceed the fastest mode
 ``max |λ(A − B·diag(b)·∂v_rel/∂x)| / 2π`` of the continuous plant.
+
+**With an MR damper** the car and the damper's internal states are integrated together
+in ``substeps`` steps ``h = dt/substeps`` per sample. The damper states are stiff
+(Spencer: an eigenvalue near −9e4 s⁻¹ at 1 m/s), and at rest they are not: so an
+explicit method is judged where it matters — the one-step map's Jacobian
+``∂X_{k+1}/∂X_k`` at damper velocities ±1 m/s, at the damper's
+:meth:`~models.dampers.Damper.operating_points` (internal states at rest and
+saturated) and at both ends of the voltage range, must have spectral radius ≤ 1.
 """
 from __future__ import annotations
 
@@ -19,7 +27,13 @@ import itertools
 import casadi as ca
 import numpy as np
 
-__all__ = ["sampled_spectral_radius", "fastest_mode", "check_step_size"]
+from ocp.closed_loop import coupled_substep, has_continuous
+
+__all__ = ["sampled_spectral_radius", "coupled_spectral_radius", "fastest_mode",
+           "check_step_size"]
+
+#: piston velocity [m/s] at which the stiffness of the damper states is judged
+OPERATING_VELOCITY = 1.0
 
 _TOL = 1e-9
 
@@ -42,6 +56,59 @@ def sampled_spectral_radius(integrator, vehicle, actuators, dt: float) -> float:
     return radius
 
 
+def _operating_points(vehicle, actuators, dt):
+    """``(X, p)`` pairs: the car moving its damper(s) at ±:data:`OPERATING_VELOCITY`, the
+    damper states at their operating points, commands at the ends of their ranges."""
+    upper = [vehicle.state_index(up) for up, _ in vehicle.damper_ends]
+    for sign in (1.0, -1.0):
+        x = np.zeros(vehicle.nx)
+        x[upper] = sign * OPERATING_VELOCITY  # lower ends at rest: v_rel = ±1 m/s
+        choices = []
+        for act in actuators:
+            if act.continuous:
+                z_points = act.damper.operating_points(sign * OPERATING_VELOCITY)
+                volts = sorted(set(act.damper.voltage_range))
+                choices.append([(z, u) for z in z_points for u in volts])
+            else:  # a held force at the damping extremes
+                choices.append([([], -b * sign * OPERATING_VELOCITY) for b in (act.b_min, act.b_max)])
+        for combo in itertools.product(*choices):
+            X = np.concatenate([x] + [np.asarray(z, dtype=float) for z, _ in combo])
+            yield X, np.array([u for _, u in combo], dtype=float)
+
+
+def coupled_spectral_radius(integrator, vehicle, actuators, h: float, dt: float) -> float:
+    """Largest spectral radius of one step ``h`` of the car + MR damper states over the
+    operating points (see the module docstring)."""
+    sub = coupled_substep(vehicle, actuators, integrator, h, dt)
+    X, p = ca.SX.sym("X", sub.size1_in(0)), ca.SX.sym("p", sub.size1_in(1))
+    jac = ca.Function("substep_jacobian", [X, p], [ca.jacobian(sub(X, p, 0.0, 0.0), X)])
+    return max(float(np.max(np.abs(np.linalg.eigvals(np.array(jac(X0, p0), dtype=float)))))
+               for X0, p0 in _operating_points(vehicle, actuators, dt))
+
+
+def _check_coupled(integrator, vehicle, actuators, dt: float, substeps: int) -> None:
+    if not integrator.explicit:
+        return
+    h = dt / substeps
+    radius = coupled_spectral_radius(integrator, vehicle, actuators, h, dt)
+    if radius <= 1.0 + _TOL:
+        return
+    lo, hi = 0.0, h
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if coupled_spectral_radius(integrator, vehicle, actuators, mid, dt) <= 1.0 + _TOL:
+            lo = mid
+        else:
+            hi = mid
+    dampers = ", ".join(a.damper.name for a in actuators if a.continuous)
+    raise ValueError(
+        f"a step of {h:.3g} s (dt = {dt:g} s / {substeps} substep(s)) is unstable with the "
+        f"explicit {integrator.name} integrator for {vehicle.name} with the {dampers} MR "
+        f"damper: its internal states are stiff (spectral radius {radius:.3g} > 1 at "
+        f"{OPERATING_VELOCITY:g} m/s); use steps below {lo:.3g} s (substeps >= "
+        f"{int(np.ceil(dt / lo))}) or the L-stable rodas4 integrator")
+
+
 def fastest_mode(vehicle, actuators) -> float:
     """Fastest natural frequency [Hz] of the linearised plant over the damping extremes."""
     lin = vehicle.linear
@@ -55,7 +122,7 @@ def fastest_mode(vehicle, actuators) -> float:
     return fastest
 
 
-def check_step_size(integrator, vehicle, actuators, dt: float) -> None:
+def check_step_size(integrator, vehicle, actuators, dt: float, substeps: int = 1) -> None:
     """Raise ``ValueError`` if ``dt`` cannot resolve the plant or makes its loop unstable.
 
     The instability message gives the largest stable step, found by bisection.
@@ -66,6 +133,9 @@ def check_step_size(integrator, vehicle, actuators, dt: float) -> None:
             f"dt = {dt:g} s cannot resolve {vehicle.name}: its fastest mode is "
             f"{f_max:.3g} Hz, above the Nyquist frequency {0.5 / dt:.3g} Hz; "
             f"use dt < {0.5 / f_max:.3g} s")
+    if has_continuous(actuators):
+        _check_coupled(integrator, vehicle, actuators, dt, substeps)
+        return
     radius = sampled_spectral_radius(integrator, vehicle, actuators, dt)
     if radius <= 1.0 + _TOL:
         return

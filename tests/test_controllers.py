@@ -87,7 +87,7 @@ def test_every_controller_is_dissipative_at_random_states(vehicle, name):
             return np.array(law.function(x, rng.normal(0, 0.05), c)[0]).ravel()
     for k in range(300):
         x = rng.normal(0, [0.05, 0.5] * (vehicle.nx // 2))
-        _, _, _, u = plant(x, [], demand(k, x), rng.normal(0, 0.05), rng.normal(0, 0.05))
+        _, _, _, u, _ = plant(x, [], demand(k, x), rng.normal(0, 0.05), rng.normal(0, 0.05))
         u = np.array(u).ravel()
         v = np.array(vehicle.velocity(x)).ravel()
         for ui, vi, act in zip(u, v, actuators):

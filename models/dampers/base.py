@@ -8,6 +8,11 @@ model exposes two named functions with inputs ``(x, v, z, u_v)``:
 * ``<name>_dynamics -> zdot`` — the internal-state derivative;
 * ``<name>_force -> F`` — the damper force [N], positive in tension (resisting
   extension, i.e. acting against ``v > 0`` for a dissipative damper).
+
+For a damper in a car (:class:`models.mr_actuator.MRDamperActuator`) a model also says
+its state at rest (:meth:`Damper.rest_state`), where to linearise it to judge an
+explicit step (:meth:`Damper.operating_points`) and which command voltage delivers a
+demanded force (:meth:`Damper.command_for_force`, its inverse model).
 """
 from __future__ import annotations
 
@@ -41,6 +46,21 @@ class Damper(ABC):
     @abstractmethod
     def force_expression(self, x, v, z, u_v):
         """Damper force ``F`` [N] as a CasADi expression."""
+
+    def rest_state(self) -> list:
+        """Internal state at rest (zero stroke and velocity, no voltage)."""
+        return [0.0] * self.nz
+
+    def operating_points(self, v: float) -> list:
+        """Internal states ``z`` at which the model is linearised for the piston velocity
+        ``v`` [m/s] (the stiffness check of explicit steps); default: at rest."""
+        return [self.rest_state()]
+
+    def command_for_force(self, x, v, z, force, dt: float):
+        """Command voltage [V] (CasADi) that makes the damper deliver ``force`` [N] over the
+        next sample of ``dt`` [s] from the state ``z`` — the inverse model. A model
+        without a voltage input (:attr:`voltage_range` ``(0, 0)``) returns 0."""
+        return 0.0 * force
 
     def _symbols(self):
         return (ca.SX.sym("x"), ca.SX.sym("v"), ca.SX.sym("z", self.nz), ca.SX.sym("u_v"))

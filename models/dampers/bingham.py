@@ -30,18 +30,24 @@ class BinghamParams:
         Viscous damping [N·s/m] (thesis: 50 N·s/cm).
     f0 : float
         Offset force from the accumulator [N] (any sign).
+    v_smooth : float
+        Velocity scale [m/s] of a smooth sign, ``sgn(ẋ) ≈ tanh(ẋ/v_smooth)``; 0 (the
+        default) keeps the exact sign. In a car the Coulomb term would make the equations
+        of motion discontinuous at every stroke reversal, so
+        :class:`~models.mr_actuator.MRDamperActuator` users pass a small scale.
     """
 
     fc: float = 670.0
     c0: float = 5_000.0
     f0: float = -95.0
+    v_smooth: float = 0.0
 
     def __post_init__(self):
-        check_fields(self, nonnegative=("fc", "c0"))
+        check_fields(self, nonnegative=("fc", "c0", "v_smooth"))
 
 
 class Bingham(Damper):
-    """``F = fc·sgn(ẋ) + c0·ẋ + f0`` (no internal state)."""
+    """``F = fc·sgn(ẋ) + c0·ẋ + f0`` (no internal state, no voltage input)."""
 
     name = "bingham"
 
@@ -53,4 +59,5 @@ class Bingham(Damper):
 
     def force_expression(self, x, v, z, u_v):
         p = self.params
-        return p.fc * ca.sign(v) + p.c0 * v + p.f0
+        sign = ca.tanh(v / p.v_smooth) if p.v_smooth > 0.0 else ca.sign(v)
+        return p.fc * sign + p.c0 * v + p.f0

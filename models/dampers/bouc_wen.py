@@ -85,3 +85,8 @@ class BoucWen(Damper):
     def force_expression(self, x, v, z, u_v):
         p = self.params
         return p.c0 * v + p.k0 * (x - p.x0) + p.alpha * z[0]
+
+    def operating_points(self, v: float) -> list:
+        """``z`` at rest and saturated in the direction of ``v``."""
+        z_sat = self.params.z_saturation
+        return [[0.0], [z_sat if v >= 0 else -z_sat]]

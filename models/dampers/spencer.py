@@ -24,7 +24,6 @@ import math
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
 from models._validation import check_fields
 from models.dampers.base import Damper
@@ -120,17 +119,37 @@ class Spencer(Damper):
         ydot, c1 = self._internal_rate(x, v, z)
         return c1 * ydot + p.k1 * (x - p.x0)
 
+    def operating_points(self, v: float) -> list:
+        """``y = 0``, ``z`` at rest and saturated in the direction of ``v``, at both ends of
+        the voltage range (the filtered voltage sets α, c0, c1)."""
+        p = self.params
+        z_sat = math.copysign((p.A / (p.beta + p.gamma)) ** (1.0 / p.n), v) if v else 0.0
+        return [[0.0, zz, u] for zz in (0.0, z_sat) for u in (0.0, p.v_max)]
 
-def filtered_voltage_for_force(p: SpencerParams, x: float, v: float, y: float, z: float,
-                               force: float) -> float:
+    def command_for_force(self, x, v, z, force, dt: float):
+        """The inverse model: :func:`filtered_voltage_for_force` for the target filtered
+        voltage, then :func:`command_voltage` for the command that reaches it in ``dt``."""
+        p = self.params
+        target = filtered_voltage_for_force(p, x, v, z[0], z[1], force)
+        return command_voltage(p, z[2], target, dt)
+
+
+def filtered_voltage_for_force(p: SpencerParams, x, v, y, z, force):
     """The filtered voltage ``u_f ∈ [0, v_max]`` at which the damper delivers ``force``.
 
     ``F(u) = (c1a + c1b u)(P0 + P1 u)/(D0 + D1 u) + k1 (x − x0)`` with
     ``P0 = αa z + c0a ẋ + k0 (x − y)``, ``P1 = αb z + c0b ẋ``, ``D0 = c0a + c1a``,
     ``D1 = c0b + c1b``: setting ``F(u) = force`` is the quadratic
-    ``c1b P1 u² + (c1a P1 + c1b P0 − G D1) u + (c1a P0 − G D0) = 0``, ``G = force − k1 (x − x0)``.
-    A force outside what the range can deliver gives the nearer end of the range.
+    ``a u² + b u + c = 0``, ``a = c1b P1``, ``b = c1a P1 + c1b P0 − G D1``,
+    ``c = c1a P0 − G D0``, ``G = force − k1 (x − x0)``. When ``F(0) − force`` and
+    ``F(v_max) − force`` differ in sign exactly one root lies in the range (taken from
+    the cancellation-free pair ``q/a``, ``c/q``, ``q = −(b + sgn(b)√(b² − 4ac))/2``);
+    otherwise the force is out of reach and the nearer end of the range is returned.
+
+    Works on floats (returns a float) and on CasADi SX/MX (returns an expression), so the
+    compiled closed loop runs the very same inverse.
     """
+    symbolic = any(isinstance(a, (ca.SX, ca.MX)) for a in (x, v, y, z, force))
     G = force - p.k1 * (x - p.x0)
     P0 = p.alpha_a * z + p.c0a * v + p.k0 * (x - y)
     P1 = p.alpha_b * z + p.c0b * v
@@ -140,16 +159,23 @@ def filtered_voltage_for_force(p: SpencerParams, x: float, v: float, y: float, z
         return (p.c1a + p.c1b * u) * (P0 + P1 * u) / (D0 + D1 * u) - G
 
     lo, hi = excess(0.0), excess(p.v_max)
-    if lo * hi > 0.0:  # not reachable: the end whose force is nearer the demand
-        return 0.0 if abs(lo) <= abs(hi) else p.v_max
-    roots = np.roots([p.c1b * P1, p.c1a * P1 + p.c1b * P0 - G * D1, p.c1a * P0 - G * D0])
-    inside = [r.real for r in roots if abs(r.imag) < 1e-12 and -1e-12 <= r.real <= p.v_max + 1e-12]
-    return float(min(max(inside[0], 0.0), p.v_max)) if inside else 0.0
+    a, b, c = p.c1b * P1, p.c1a * P1 + p.c1b * P0 - G * D1, p.c1a * P0 - G * D0
+    sgn_b = ca.if_else(b >= 0, 1.0, -1.0)
+    q = -0.5 * (b + sgn_b * ca.sqrt(ca.fmax(b * b - 4.0 * a * c, 0.0)))
+    tiny = 1e-300
+    r1 = ca.if_else(ca.fabs(a) > tiny, q / ca.if_else(ca.fabs(a) > tiny, a, 1.0), -1.0)
+    r2 = ca.if_else(ca.fabs(q) > tiny, c / ca.if_else(ca.fabs(q) > tiny, q, 1.0), -1.0)
+    root = ca.if_else(ca.logic_and(r1 >= 0.0, r1 <= p.v_max), r1, r2)
+    nearer_end = ca.if_else(ca.fabs(lo) <= ca.fabs(hi), 0.0, p.v_max)
+    u = ca.fmin(ca.fmax(ca.if_else(lo * hi <= 0.0, root, nearer_end), 0.0), p.v_max)
+    return u if symbolic else float(u)
 
 
-def command_voltage(p: SpencerParams, u_f: float, target: float, dt: float) -> float:
+def command_voltage(p: SpencerParams, u_f, target, dt: float):
     """Command voltage that brings the filter ``u̇_f = −η(u_f − v)`` from ``u_f`` to
     ``target`` in one sample ``dt`` (exactly: ``v = (target − u_f e^{−ηdt})/(1 − e^{−ηdt})``),
-    clipped to ``[0, v_max]``."""
+    clipped to ``[0, v_max]``. Floats or CasADi expressions, like
+    :func:`filtered_voltage_for_force`."""
     decay = math.exp(-p.eta * dt)
-    return float(min(max((target - u_f * decay) / (1.0 - decay), 0.0), p.v_max))
+    v = ca.fmin(ca.fmax((target - u_f * decay) / (1.0 - decay), 0.0), p.v_max)
+    return v if isinstance(v, (ca.SX, ca.MX)) else float(v)

@@ -163,6 +163,13 @@ class Vehicle(ABC):
     def damper_velocity(self, x):
         """Relative velocity across each controllable damper [m/s], one per input."""
 
+    def damper_stroke(self, x):
+        """Relative displacement across each controllable damper [m] (extension
+        positive), zero at the static equilibrium on any road height: the position states
+        of :attr:`damper_ends` (``vs → xs``)."""
+        return ca.vertcat(*[x[self.state_index("x" + upper[1:])] - x[self.state_index("x" + lower[1:])]
+                            for upper, lower in self.damper_ends])
+
     def default_actuators(self) -> tuple:
         """One semi-active actuator per controllable force (thesis defaults)."""
         return tuple(SemiActiveActuator() for _ in range(self.nu))
