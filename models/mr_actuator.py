@@ -36,7 +36,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-import casadi as ca
 
 from models._validation import check_nonnegative, check_positive
 from models.actuator import SemiActiveActuator

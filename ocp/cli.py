@@ -10,9 +10,10 @@ import sys
 
 from ocp.bound import clairvoyant_bound
 from ocp.compare import compare, comparison_table
-from ocp.factory import (CONTROLLERS, DAMPERS, ROADS, VEHICLES, make_controller, make_road,
-                         make_vehicle, parse_overrides)
 from ocp.discretize import integrator_names
+from ocp.factory import (CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES, make_controller,
+                         make_road, make_vehicle, parse_overrides)
+from ocp.implicit import Rodas4  # noqa: F401  (registers radau and rodas4 for --integrator)
 from ocp.hysteresis import hysteresis_loop
 from ocp.identify import MODELS as IDENTIFIABLE
 from ocp.identify import identify_csv
@@ -43,8 +44,14 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
     p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
     p.add_argument("--seed", type=int, default=0, help="ISO road seed (default 0)")
+    p.add_argument("--damper", default="ideal", choices=list(CAR_DAMPERS),
+                   help="suspension actuator: the ideal semi-active one or an MR damper model "
+                        "scaled to the car (default ideal)")
     p.add_argument("--integrator", choices=integrator_names(),
-                   help="default: zoh for linear plants, else rk4")
+                   help="default: zoh for linear plants, rk4 for nonlinear ones, rodas4 with "
+                        "an MR damper")
+    p.add_argument("--substeps", type=int,
+                   help="integrator steps per sample with an MR damper (default: steps <= 0.1 ms)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a vehicle parameter (e.g. bs=1500) or b_min/b_max; repeatable")
     p.add_argument("--backend", default="auto", choices=["auto", "c", "vm"])
@@ -97,12 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _scenario(args):
-    vehicle, actuators = make_vehicle(args.vehicle, parse_overrides(args.set))
+    vehicle, actuators = make_vehicle(args.vehicle, parse_overrides(args.set), args.damper)
     road = make_road(args.road, road_class=args.road_class, speed=args.speed,
                      amplitude=args.amplitude, frequency=args.frequency, seed=args.seed,
                      generator=args.generator)
     options = dict(duration=args.duration, dt=args.dt, integrator=args.integrator,
-                   backend=args.backend, cache_dir=args.cache_dir)
+                   substeps=args.substeps, backend=args.backend, cache_dir=args.cache_dir)
     return vehicle, actuators, road, options
 
 
@@ -119,11 +126,17 @@ def _simulate(args) -> None:
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return
-    print(f"{result.info['controller']} on {result.info['road']}, {vehicle.name}, "
-          f"{result.info['duration']:g} s at dt = {result.info['dt']:g} s "
-          f"({result.info['integrator']}, {result.info['backend']} backend)")
+    info = result.info
+    steps = f", {info['substeps']} substeps" if info["substeps"] > 1 else ""
+    print(f"{info['controller']} on {info['road']}, {vehicle.name} with {info['actuators']}, "
+          f"{info['duration']:g} s at dt = {info['dt']:g} s "
+          f"({info['integrator']}{steps}, {info['backend']} backend)")
     for key, value in result.metrics.items():
         print(f"  {key:32s} {value:.6g}")
+    for i, name in enumerate(result.command_names):
+        cmd = result.commands[:, i]
+        print(f"  {'command ' + name:32s} mean {cmd.mean():.4g}, range {cmd.min():.4g} to "
+              f"{cmd.max():.4g}")
     for label, path in (("time series", args.out), ("figure", args.plot)):
         if path:
             print(f"{label} written to {path}")
@@ -140,15 +153,19 @@ def _compare(args) -> None:
     controllers = [make_controller(n, vehicle, actuators) for n in names]
     results = compare(controllers, road, vehicle, actuators=actuators,
                       progress=not args.json, **options)
-    bound = None if args.no_bound else _bound_of(vehicle, actuators, road, options)
+    mr = [a.label for a in actuators if a.continuous]
+    bound = None if args.no_bound or mr else _bound_of(vehicle, actuators, road, options)
     plot_path = args.plot or DEFAULT_COMPARE_PLOT
     plot_comparison(results + ([bound.result] if bound else []), plot_path)
     if args.json:
         runs = results + ([bound.result] if bound else [])
         print(json.dumps({r.info["controller"]: r.to_dict() for r in runs}, indent=2))
         return
-    print(f"{road.describe()}, {vehicle.name}, {args.duration:g} s at dt = {args.dt:g} s\n")
+    print(f"{road.describe()}, {vehicle.name}, {args.duration:g} s at dt = {args.dt:g} s"
+          + (f", {', '.join(mr)}" if mr else "") + "\n")
     print(comparison_table(results, bound=bound))
+    if mr and not args.no_bound:
+        print("\n(no clairvoyant bound: it is posed for the ideal actuator)")
     print(f"\nfigure written to {plot_path}")
 
 

@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["closed_loop_step", "plant_function", "horizon_function", "actuator_state0",
-           "has_continuous", "coupled_substep"]
+           "has_continuous", "coupled_rhs", "coupled_forces", "coupled_substep"]
 
 
 def actuator_state0(actuators, dt: float) -> np.ndarray:
@@ -82,13 +82,10 @@ def _forces(vehicle, actuators, x, zc, p):
     return ca.vertcat(*forces)
 
 
-def coupled_substep(vehicle, actuators, integrator, h: float, dt: float) -> ca.Function:
-    """``substep(X, p, wa, wb) -> X_next``: one integrator step ``h`` [s] of the car and the
-    MR dampers' internal states together, ``X = [x; z]``, with the per-actuator parameter
-    ``p`` (command voltage of an MR damper, force of a held actuator) and the road linear
-    from ``wa`` to ``wb`` over the step."""
-    nx, nzc = vehicle.nx, _continuous_states(actuators, dt)
-    p, wa, wb = ca.SX.sym("p", vehicle.nu), ca.SX.sym("wa"), ca.SX.sym("wb")
+def _coupled_rhs(vehicle, actuators, dt, p, wa, wb, h):
+    """``rhs(t, X)`` of the car and the MR dampers' states, ``X = [x; z]``, with the
+    per-actuator parameter ``p`` and the road linear from ``wa`` (t = 0) to ``wb`` (t = h)."""
+    nx = vehicle.nx
 
     def rhs(t, X):
         x, zc = X[:nx], X[nx:]
@@ -102,7 +99,40 @@ def coupled_substep(vehicle, actuators, integrator, h: float, dt: float) -> ca.F
                 start += n
         return ca.vertcat(vehicle.ode(x, u, wa + (wb - wa) * t / h), *rates)
 
-    X, X_next = integrator.ode_step(rhs, nx + nzc, h)
+    return rhs
+
+
+def coupled_rhs(vehicle, actuators, dt: float) -> ca.Function:
+    """``coupled_rhs(t, X, p, w0, w1) -> Xdot`` over one sample: the car and the MR
+    dampers' internal states, ``X = [x; z]``, with the per-actuator parameter ``p`` held
+    (command voltage of an MR damper, force of a held actuator) and the road linear from
+    ``w0`` (t = 0) to ``w1`` (t = dt). The continuous-time model every coupled step
+    integrates (and :mod:`ocp.reference` hands to scipy)."""
+    nX = vehicle.nx + _continuous_states(actuators, dt)
+    t, X = ca.SX.sym("t"), ca.SX.sym("X", nX)
+    p, w0, w1 = ca.SX.sym("p", vehicle.nu), ca.SX.sym("w0"), ca.SX.sym("w1")
+    f = ca.Function("coupled_rhs", [t, X, p, w0, w1],
+                    [_coupled_rhs(vehicle, actuators, dt, p, w0, w1, dt)(t, X)],
+                    ["t", "X", "p", "w0", "w1"], ["Xdot"])
+    assert not f.has_free()
+    return f
+
+
+def coupled_forces(vehicle, actuators, dt: float) -> ca.Function:
+    """``coupled_forces(X, p) -> u``: the forces on the car at the state ``X = [x; z]``."""
+    X = ca.SX.sym("X", vehicle.nx + _continuous_states(actuators, dt))
+    p = ca.SX.sym("p", vehicle.nu)
+    return ca.Function("coupled_forces", [X, p],
+                       [_forces(vehicle, actuators, X[:vehicle.nx], X[vehicle.nx:], p)],
+                       ["X", "p"], ["u"])
+
+
+def coupled_substep(vehicle, actuators, integrator, h: float, dt: float) -> ca.Function:
+    """``substep(X, p, wa, wb) -> X_next``: one integrator step ``h`` [s] of
+    :func:`coupled_rhs`, the road linear from ``wa`` to ``wb`` over the step."""
+    p, wa, wb = ca.SX.sym("p", vehicle.nu), ca.SX.sym("wa"), ca.SX.sym("wb")
+    rhs = _coupled_rhs(vehicle, actuators, dt, p, wa, wb, h)
+    X, X_next = integrator.ode_step(rhs, vehicle.nx + _continuous_states(actuators, dt), h)
     # never inlined: a sample's substeps call one compiled step instead of repeating it
     f = ca.Function("coupled_substep", [X, p, wa, wb], [X_next],
                     ["X", "p", "wa", "wb"], ["X_next"], {"never_inline": True})
