@@ -1,9 +1,13 @@
 """Hysteresis loops of an MR damper under a sinusoidal piston stroke.
 
 The piston follows ``x(t) = a·sin(2πft)``, ``v = ẋ``; the damper's internal states are
-integrated with the implicit Radau IIA step of :mod:`ocp.implicit` (the Bouc-Wen and
-Spencer states are stiff), the whole run is one ``mapaccum`` compiled to C and cached
-(:mod:`ocp.codegen`), with the voltage an input, so one library serves every voltage.
+integrated with an implicit step of :mod:`ocp.implicit` (the Bouc-Wen and Spencer states
+are stiff), chosen per model unless told otherwise (:attr:`Damper.preferred_integrator
+<models.dampers.Damper.preferred_integrator>`): Rodas4 for Spencer (6–7× faster than
+Radau IIA at dt = 2e-5 s, force within 2e-7/6e-7 of scipy at 0/2.25 V), Radau IIA for
+Bouc-Wen (1.6e-10 against Rodas4's 2.6e-7, in about the same time). The whole run is one
+``mapaccum`` compiled to C and cached (:mod:`ocp.codegen`), with the voltage an input,
+so one library serves every voltage.
 """
 from __future__ import annotations
 
@@ -16,7 +20,8 @@ import numpy as np
 from models._validation import check_finite, check_positive
 from models.dampers.spencer import Spencer, command_voltage, filtered_voltage_for_force
 from ocp.codegen import build_cached, generated_source
-from ocp.implicit import radau_step
+from ocp.discretize import get_integrator
+from ocp.implicit import IMPLICIT_METHODS
 
 __all__ = ["HysteresisLoop", "hysteresis_loop", "ForceTracking", "track_force"]
 
@@ -52,9 +57,9 @@ class HysteresisLoop:
         return float(np.max(np.abs(self.force)))
 
 
-def _loop_function(damper, frequency, amplitude, dt):
-    """``damper_step(z, t0, u_v) -> (z_next, F)``: one Radau IIA step from ``t0``, and the
-    force at ``t0``."""
+def _loop_function(damper, frequency, amplitude, dt, integrator):
+    """``damper_step(z, t0, u_v) -> (z_next, F)``: one step of the implicit ``integrator``
+    from ``t0``, and the force at ``t0``."""
     w = 2.0 * np.pi * frequency
     t0, volt = ca.SX.sym("t0"), ca.SX.sym("u_v")
 
@@ -62,7 +67,7 @@ def _loop_function(damper, frequency, amplitude, dt):
         tt = t0 + t
         return damper.dynamics(amplitude * ca.sin(w * tt), amplitude * w * ca.cos(w * tt), z, volt)
 
-    z, z_next = radau_step(rhs, damper.nz, dt)
+    z, z_next = get_integrator(integrator).ode_step(rhs, damper.nz, dt)
     force = damper.force(amplitude * ca.sin(w * t0), amplitude * w * ca.cos(w * t0), z, volt)
     step = ca.Function("damper_step", [z, t0, volt], [z_next, force],
                        ["z", "t0", "u_v"], ["z_next", "F"])
@@ -70,11 +75,11 @@ def _loop_function(damper, frequency, amplitude, dt):
 
 
 @lru_cache(maxsize=32)
-def _loop_build(kind, params, frequency, amplitude, dt, n, backend, cache_dir):
-    """The compiled whole-run loop; memoised in-process (generating the Spencer step's C
-    source for the cache key alone takes ~50 ms)."""
+def _loop_build(kind, params, frequency, amplitude, dt, n, integrator, backend, cache_dir):
+    """The compiled whole-run loop; memoised in-process (generating the C source for the
+    cache key alone takes tens of ms)."""
     damper = kind(params)
-    step = _loop_function(damper, frequency, amplitude, dt)
+    step = _loop_function(damper, frequency, amplitude, dt, integrator)
     key = generated_source(step) + f"\nmapaccum {n} dt {dt!r}".encode()
 
     def make():
@@ -88,7 +93,8 @@ def _loop_build(kind, params, frequency, amplitude, dt, n, backend, cache_dir):
 
 def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
                     voltage: float = 0.0, cycles: int = 3, dt: float = 2e-5,
-                    backend: str = "auto", cache_dir=None) -> HysteresisLoop:
+                    integrator: str | None = None, backend: str = "auto",
+                    cache_dir=None) -> HysteresisLoop:
     """Simulate ``cycles`` stroke cycles and return the last one.
 
     Parameters
@@ -107,6 +113,8 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
         reference at rtol 1e-10: at the stroke reversals ``|ẋ − ẏ|`` has a kink, where
         any one-step method drops to first order locally (1e-4 s gives 2.4e-6 at 0 V,
         2.0e-5 at 2.25 V).
+    integrator : {"rodas4", "radau"}, optional
+        The implicit step; default the damper's ``preferred_integrator``.
     """
     frequency = check_positive("frequency", frequency)
     amplitude = check_positive("amplitude", amplitude)
@@ -118,6 +126,10 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
                          f"[{lo:g}, {hi:g}] V")
     if not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
+    integrator = integrator or damper.preferred_integrator
+    if integrator not in IMPLICIT_METHODS:
+        raise ValueError(f"the damper states are stiff: integrator must be one of "
+                         f"{', '.join(IMPLICIT_METHODS)}, got {integrator!r}")
     per_cycle = int(round(1.0 / (frequency * dt)))
     if per_cycle < 20:
         raise ValueError(f"dt = {dt:g} s gives {per_cycle} samples per cycle; use dt <= "
@@ -130,8 +142,8 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
         F = np.array(damper.force.map(n)(x, v, np.zeros((0, n)), voltage)).ravel()
         z, info_backend = np.zeros((n, 0)), {"backend": "vm", "cache_hit": False}
     else:
-        b = _loop_build(type(damper), damper.params, frequency, amplitude, dt, n, backend,
-                        str(cache_dir) if cache_dir is not None else None)
+        b = _loop_build(type(damper), damper.params, frequency, amplitude, dt, n, integrator,
+                        backend, str(cache_dir) if cache_dir is not None else None)
         z0 = np.zeros(damper.nz)
         if "u_f [V]" in damper.state_names:  # start with the filtered voltage settled
             z0[damper.state_names.index("u_f [V]")] = voltage
@@ -146,7 +158,7 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
         raise RuntimeError(f"the {damper.name} loop produced non-finite forces (dt = {dt:g} s)")
     last = slice(n - per_cycle, n)
     info = {"damper": damper.name, "frequency": frequency, "amplitude": amplitude, "dt": dt,
-            **info_backend}
+            "integrator": integrator if damper.nz else "none (memoryless)", **info_backend}
     return HysteresisLoop(t[last], x[last], v[last], F[last], z[last], voltage, info)
 
 
@@ -188,8 +200,8 @@ def track_force(demand, damper: Spencer | None = None, *, frequency: float = 2.5
     force at the next sample from the current internal state
     (:func:`~models.dampers.spencer.filtered_voltage_for_force`), and the command
     voltage that brings the voltage filter there in one sample
-    (:func:`~models.dampers.spencer.command_voltage`); the compiled Radau IIA step then
-    advances the damper.
+    (:func:`~models.dampers.spencer.command_voltage`); the compiled implicit step (the
+    damper's preferred one) then advances the damper.
     """
     damper = damper or Spencer()
     if not isinstance(damper, Spencer):
@@ -197,7 +209,7 @@ def track_force(demand, damper: Spencer | None = None, *, frequency: float = 2.5
     frequency, amplitude = check_positive("frequency", frequency), check_positive("amplitude", amplitude)
     duration, dt = check_positive("duration", duration), check_positive("dt", dt)
     p, w = damper.params, 2.0 * np.pi * frequency
-    step = _loop_function(damper, frequency, amplitude, dt)
+    step = _loop_function(damper, frequency, amplitude, dt, damper.preferred_integrator)
     b = build_cached("damper_step", generated_source(step), lambda: step, cache_dir=cache_dir)
     n = int(round(duration / dt))
     t = np.arange(n + 1) * dt

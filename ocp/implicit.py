@@ -36,7 +36,10 @@ import numpy as np
 from ocp.discretize import Integrator, register_integrator
 
 __all__ = ["RADAU_A", "RADAU_C", "radau_step", "RadauIIA", "RODAS4", "rosenbrock_step",
-           "Rodas4"]
+           "Rodas4", "IMPLICIT_METHODS"]
+
+#: the registered methods that stay stable on stiff damper states (L-stable)
+IMPLICIT_METHODS = ("rodas4", "radau")
 
 _S6 = np.sqrt(6.0)
 #: Butcher tableau of 3-stage Radau IIA

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ocp.closed_loop import coupled_forces, coupled_rhs, has_continuous
+from ocp.codegen import build
 
 __all__ = ["ReplayResult", "scipy_replay"]
 
@@ -35,7 +36,8 @@ class ReplayResult:
 
 
 def scipy_replay(result, vehicle, actuators, *, samples: int | None = None,
-                 method: str = "Radau", rtol: float = 1e-10, atol: float = 1e-12) -> ReplayResult:
+                 method: str = "Radau", rtol: float = 1e-10, atol: float = 1e-12,
+                 backend: str = "vm", cache_dir=None) -> ReplayResult:
     """Integrate ``result``'s recorded commands through the car + MR damper with scipy.
 
     Parameters
@@ -47,7 +49,10 @@ def scipy_replay(result, vehicle, actuators, *, samples: int | None = None,
         point the result does not hold).
     method, rtol, atol
         Passed to :func:`scipy.integrate.solve_ivp` (the exact CasADi Jacobian is given
-        to the implicit methods).
+        to the implicit methods and LSODA).
+    backend, cache_dir
+        How the right-hand side and its Jacobian are evaluated (:func:`ocp.codegen.build`:
+        ``"vm"``, ``"c"`` compiled, ``"auto"``).
     """
     if not has_continuous(actuators):
         raise ValueError("scipy_replay checks a run with an MR damper (the ideal actuators' "
@@ -61,6 +66,7 @@ def scipy_replay(result, vehicle, actuators, *, samples: int | None = None,
     p, w0, w1 = ca.SX.sym("p", vehicle.nu), ca.SX.sym("w0"), ca.SX.sym("w1")
     jac = ca.Function("coupled_jacobian", [t, X, p, w0, w1],
                       [ca.jacobian(rhs(t, X, p, w0, w1), X)])
+    rhs, jac = (build(f, backend=backend, cache_dir=cache_dir).function for f in (rhs, jac))
     forces = coupled_forces(vehicle, actuators, dt)
     params = np.column_stack([result.commands[:, i] if a.continuous else result.u[:, i]
                               for i, a in enumerate(actuators)])

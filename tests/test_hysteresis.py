@@ -1,4 +1,5 @@
-"""Implicit Radau IIA: order, stiff stability, the compiled damper loops vs scipy Radau."""
+"""Implicit Radau IIA: order, stiff stability; the compiled damper loops (Radau IIA and
+Rodas4) vs scipy Radau."""
 import casadi as ca
 import numpy as np
 import pytest
@@ -56,15 +57,23 @@ def _scipy_loop(damper, volt, f=2.5, a=0.015, cycles=3, dt=2e-5):
     return np.array(F)[keep]
 
 
+@pytest.mark.parametrize("integrator", ["rodas4", "radau"])
 @pytest.mark.parametrize("damper, volt", [(Spencer(), 0.0), (Spencer(), 2.25), (BoucWen(), 0.0)],
                          ids=["spencer-0V", "spencer-2.25V", "bouc-wen"])
-def test_compiled_loop_matches_scipy_radau(damper, volt):
-    """Our compiled Radau IIA at the default dt = 2e-5 s within 1e-6 relative in force
-    (measured 1.4e-7 / 1.1e-7 / 1.6e-10)."""
-    ours = hysteresis_loop(damper, voltage=volt)
+def test_compiled_loop_matches_scipy_radau(damper, volt, integrator):
+    """Both compiled implicit steps at the default dt = 2e-5 s within 1e-6 relative in force
+    (measured: Rodas4 1.8e-7 / 6.2e-7 / 2.6e-7, Radau IIA 1.4e-7 / 1.1e-7 / 1.6e-10)."""
+    ours = hysteresis_loop(damper, voltage=volt, integrator=integrator)
     ref = _scipy_loop(damper, volt)
-    assert ours.info["backend"] == "c"
+    assert ours.info["backend"] == "c" and ours.info["integrator"] == integrator
     assert np.max(np.abs(ours.force - ref)) / np.max(np.abs(ref)) < 1e-6
+
+
+def test_loops_use_each_models_preferred_implicit_step():
+    assert hysteresis_loop(Spencer()).info["integrator"] == "rodas4"
+    assert hysteresis_loop(BoucWen()).info["integrator"] == "radau"
+    with pytest.raises(ValueError, match="integrator must be one of"):
+        hysteresis_loop(Spencer(), integrator="rk4")
 
 
 def test_loop_validation_and_memoryless_model():

@@ -31,6 +31,9 @@ class Damper(ABC):
     state_names: tuple = ()
     #: the model's voltage range [V] (0–0 for a model without a voltage input)
     voltage_range: tuple = (0.0, 0.0)
+    #: the implicit step its hysteresis loops use by default (``ocp.hysteresis``; measured
+    #: per model: the faster at the ~1e-7 accuracy of the default step)
+    preferred_integrator: str = "radau"
 
     def __init__(self, params):
         self.params = params
