@@ -1,5 +1,5 @@
-"""MR-damper hysteresis loops: our compiled Radau IIA loop vs scipy's stiff solvers at
-matched accuracy.
+"""MR-damper hysteresis loops: our compiled implicit loop (each model's preferred step:
+Rodas4 for Spencer, Radau IIA for Bouc-Wen) vs scipy's stiff solvers at matched accuracy.
 
 Scenario (``ocp.hysteresis.hysteresis_loop``'s defaults, Spencer's validation case): the
 piston follows ``x = a·sin(2πft)``, ``v = ẋ`` with f = 2.5 Hz, a = 1.5 cm, for 3 cycles;
@@ -232,7 +232,7 @@ def main(argv=None) -> int:
     extra["force on the last cycle [ms]"] = timed(lambda: c0.force(y_last), 5)[0] * 1e3
 
     # ------------------------------------------------------------------ report
-    print("\nMR-damper hysteresis loops: ours (compiled Radau IIA) vs scipy solve_ivp at "
+    print("\nMR-damper hysteresis loops: ours (compiled Rodas4 / Radau IIA) vs scipy solve_ivp at "
           "matched accuracy")
     print(f"stroke {AMPLITUDE * 1e2:g} cm at {FREQUENCY:g} Hz, {CYCLES} cycles, dt = "
           f"{DT:g} s ({cases[0].n} steps, last cycle = {cases[0].per} samples)")

@@ -13,7 +13,7 @@ from ocp.compare import compare, comparison_table
 from ocp.discretize import integrator_names
 from ocp.factory import (CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES, make_controller,
                          make_road, make_vehicle, parse_overrides)
-from ocp.implicit import Rodas4  # noqa: F401  (registers radau and rodas4 for --integrator)
+from ocp.implicit import IMPLICIT_METHODS  # importing registers radau and rodas4
 from ocp.hysteresis import hysteresis_loop
 from ocp.identify import MODELS as IDENTIFIABLE
 from ocp.identify import identify_csv
@@ -88,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="command voltages [V] (Spencer: 0-2.25)")
     dmp.add_argument("--json", action="store_true", help="print one JSON object")
     dmp.add_argument("--plot", metavar="FILE", help="force-displacement and force-velocity")
+    dmp.add_argument("--integrator", choices=list(IMPLICIT_METHODS),
+                     help="implicit step (default per model: rodas4 for spencer, radau for "
+                          "bouc-wen)")
     dmp.add_argument("--cache-dir", help="compiled-code cache")
     idf = sub.add_parser("identify", help="fit Bouc-Wen / Spencer parameters to a CSV record")
     idf.add_argument("--model", default="bouc-wen", choices=list(IDENTIFIABLE))
@@ -189,16 +192,19 @@ def _damper(args) -> None:
     damper = DAMPERS[args.model]()
     volts = args.voltage if damper.voltage_range[1] > 0 else [0.0]  # no voltage input
     loops = [hysteresis_loop(damper, frequency=args.frequency, amplitude=args.amplitude,
-                             voltage=v, cache_dir=args.cache_dir) for v in volts]
+                             voltage=v, integrator=args.integrator, cache_dir=args.cache_dir)
+             for v in volts]
     if args.plot:
         plot_hysteresis(loops, args.plot)
     if args.json:
         print(json.dumps({"model": damper.name, "frequency": args.frequency,
-                          "amplitude": args.amplitude,
+                          "amplitude": args.amplitude, "integrator": loops[0].info["integrator"],
+                          "dt": loops[0].info["dt"],
                           "peak_force": {f"{lp.voltage:g}": lp.peak_force for lp in loops}},
                          indent=2))
         return
-    print(f"{damper.name} damper, {args.frequency:g} Hz, {args.amplitude:g} m stroke")
+    print(f"{damper.name} damper, {args.frequency:g} Hz, {args.amplitude:g} m stroke "
+          f"({loops[0].info['integrator']}, dt = {loops[0].info['dt']:g} s)")
     for lp in loops:
         print(f"  {lp.voltage:5.2f} V   peak force {lp.peak_force:8.1f} N")
 
