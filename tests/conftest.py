@@ -4,6 +4,11 @@ from __future__ import annotations
 import os
 
 import pytest
+from hypothesis import settings
+
+# no example database in the working directory (tests write only into tmp_path)
+settings.register_profile("semiactive", database=None)
+settings.load_profile("semiactive")
 
 #: steady-state sine amplitude vs the transfer function (issue: 0.5 %)
 STEADY_STATE_RTOL = 5e-3
