@@ -1,12 +1,20 @@
 """Shared fixtures and the suite's tolerances (one place, tied to the methods' accuracy)."""
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 
 import pytest
-from hypothesis import settings
 
-# no example database in the working directory (tests write only into tmp_path)
+# hypothesis keeps a directory (example database, caches) in the working directory unless
+# told otherwise: tests write only into temporary directories
+_HYPOTHESIS_DIR = tempfile.mkdtemp(prefix="hypothesis-")
+atexit.register(shutil.rmtree, _HYPOTHESIS_DIR, ignore_errors=True)
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", _HYPOTHESIS_DIR)
+from hypothesis import settings  # noqa: E402  (after the storage directory is set)
+
 settings.register_profile("semiactive", database=None)
 settings.load_profile("semiactive")
 
