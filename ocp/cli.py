@@ -96,6 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--model", default="bouc-wen", choices=list(IDENTIFIABLE))
     idf.add_argument("data", metavar="DATA.csv",
                      help="header t,x,v,force[,voltage] in SI (s, m, m/s, N, V)")
+    idf.add_argument("--fixed", nargs="+", metavar="NAME",
+                     help="parameters held at their initial values (replaces the default: "
+                          "bouc-wen n A; spencer n A eta c1b)")
+    idf.add_argument("--initial", action="append", default=[], metavar="NAME=VALUE",
+                     help="initial guess of a parameter (SI; default the thesis value); "
+                          "repeatable")
+    idf.add_argument("--hessian", default="gauss-newton",
+                     choices=["gauss-newton", "exact", "limited-memory"],
+                     help="IPOPT second derivatives (default gauss-newton)")
+    idf.add_argument("--substeps", type=int, default=1,
+                     help="collocation intervals per sample (default 1)")
     idf.add_argument("--json", action="store_true", help="print one JSON object")
     rep = sub.add_parser("reproduce", help="the thesis' Tables 7.1-7.10, ours beside the thesis'")
     rep.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
@@ -210,7 +221,14 @@ def _damper(args) -> None:
 
 
 def _identify(args) -> None:
-    result = identify_csv(args.model, args.data)
+    initial = {}
+    for name, value in parse_overrides(args.initial).items():
+        try:
+            initial[name] = float(value)
+        except ValueError:
+            raise ValueError(f"--initial {name}={value}: not a number") from None
+    result = identify_csv(args.model, args.data, initial=initial or None, fixed=args.fixed,
+                          hessian=args.hessian, substeps=args.substeps)
     if args.json:
         print(json.dumps(result.as_dict(), indent=2, default=float))
         return

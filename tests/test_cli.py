@@ -138,6 +138,16 @@ def test_identify_csv_from_the_command_line(capsys, tmp_path):
     assert code == 0
     fitted = json.loads(out)
     assert "alpha" in json.dumps(fitted)
+    code, out, _ = _run(capsys, "identify", "--model", "bouc-wen", str(path), "--json",
+                        "--fixed", "n", "A", "x0", "--initial", "alpha=70000", "--hessian", "exact")
+    assert code == 0
+    again = json.loads(out)
+    assert set(again["fixed"]) == {"n", "A", "x0"}
+    assert again["params"]["x0"] == BoucWen().params.x0  # held at the (thesis) initial value
+    code, _, err = _run(capsys, "identify", str(path), "--initial", "alpha=big")
+    assert code == 2 and "not a number" in err
+    code, _, err = _run(capsys, "identify", str(path), "--fixed", "nonsense")
+    assert code == 2 and "unknown bouc-wen parameter" in err
     bad = tmp_path / "bad.csv"
     bad.write_text("t,x\n1,2\n")
     code, _, err = _run(capsys, "identify", str(bad))
