@@ -67,19 +67,24 @@ def _continuous_states(actuators, dt: float) -> int:
     return sum(act.state_size(dt) for act in actuators if act.continuous)
 
 
-def _forces(vehicle, actuators, x, zc, p):
-    """Forces on the car: MR dampers' from their states ``zc`` and command ``p_i``, held
-    ones equal to ``p_i``."""
+def _damper_terms(vehicle, actuators, x, zc, p):
+    """Forces on the car — MR dampers' from their states ``zc`` and command ``p_i``, held
+    ones equal to ``p_i`` — and the MR dampers' state rates ``ż``."""
     v, s = vehicle.damper_velocity(x), vehicle.damper_stroke(x)
-    forces, start = [], 0
+    forces, rates, start = [], [], 0
     for i, act in enumerate(actuators):
         if act.continuous:
-            n = act.damper.nz
-            forces.append(act.force(s[i], v[i], zc[start:start + n], p[i]))
-            start += n
+            z_i = zc[start:start + act.damper.nz]
+            forces.append(act.force(s[i], v[i], z_i, p[i]))
+            rates.append(act.rate(s[i], v[i], z_i, p[i]))
+            start += act.damper.nz
         else:
             forces.append(p[i])
-    return ca.vertcat(*forces)
+    return ca.vertcat(*forces), ca.vertcat(*rates)
+
+
+def _forces(vehicle, actuators, x, zc, p):
+    return _damper_terms(vehicle, actuators, x, zc, p)[0]
 
 
 def _coupled_rhs(vehicle, actuators, dt, p, wa, wb, h):
@@ -89,15 +94,8 @@ def _coupled_rhs(vehicle, actuators, dt, p, wa, wb, h):
 
     def rhs(t, X):
         x, zc = X[:nx], X[nx:]
-        u = _forces(vehicle, actuators, x, zc, p)
-        v, s = vehicle.damper_velocity(x), vehicle.damper_stroke(x)
-        rates, start = [], 0
-        for i, act in enumerate(actuators):
-            if act.continuous:
-                n = act.damper.nz
-                rates.append(act.rate(s[i], v[i], zc[start:start + n], p[i]))
-                start += n
-        return ca.vertcat(vehicle.ode(x, u, wa + (wb - wa) * t / h), *rates)
+        u, rates = _damper_terms(vehicle, actuators, x, zc, p)
+        return ca.vertcat(vehicle.ode(x, u, wa + (wb - wa) * t / h), rates)
 
     return rhs
 
