@@ -93,8 +93,31 @@ def plot_comparison(results: list, path=None, fig: Figure | None = None,
 
 
 def plot_result(result, path=None, fig: Figure | None = None) -> Figure:
-    """The time series of one run."""
-    return plot_comparison([result], path=path, fig=fig)
+    """The time series of one run: road, comfort acceleration, tyre deflection, travel,
+    the applied force with the demand (dashed), and each actuator's command (the
+    damping coefficient of an ideal actuator, the voltage of an MR damper)."""
+    fig = fig or Figure(figsize=(10, 11), layout="constrained")
+    axes = fig.subplots(len(_PANELS) + 2, 1, sharex=True)
+    axes[0].plot(result.t, result.road * 1e3, color="0.3")
+    axes[0].set_ylabel("road [mm]")
+    axes[0].set_title(f"{result.info['controller']} — {result.info['road']}")
+    for ax, (key, label) in zip(axes[1:], _PANELS):
+        ax.plot(result.t, _series(result, key), lw=0.8, color="C0")
+        ax.set_ylabel(label)
+    axes[4].plot(result.t, result.u_demand[:, 0], "--", lw=0.6, color="C3", label="demand")
+    axes[4].legend(loc="upper right", fontsize=7)
+    for i, name in enumerate(result.command_names):
+        axes[-1].plot(result.t, result.commands[:, i], lw=0.8, color=f"C{i}",
+                      label=result.force_names[i])
+    axes[-1].set_ylabel(", ".join(sorted(set(result.command_names))))
+    axes[-1].legend(loc="upper right", fontsize=7)
+    axes[-1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.align_ylabels(axes)
+    if path is not None:
+        save(fig, path)
+    return fig
 
 
 def plot_hysteresis(loops: list, path=None, fig: Figure | None = None) -> Figure:
