@@ -160,6 +160,9 @@ def test_bad_mr_configurations_are_rejected(spencer_car):
         make_damper_actuator("spencer", SemiActiveActuator(lag=0.01))
     with pytest.raises(ValueError, match="unknown damper"):
         make_damper_actuator("magic", SemiActiveActuator())
+    from ocp.bound import clairvoyant_bound
+    with pytest.raises(ValueError, match="posed for ideal semi-active actuators"):
+        clairvoyant_bound(ISO8608Road(), car, actuators=acts, duration=0.2)
 
 
 def test_voltage_less_models_run_passive_only():
