@@ -69,6 +69,10 @@ class MRDamperActuator:
     def __post_init__(self):
         if not isinstance(self.damper, Damper):
             raise TypeError(f"damper must be a models.dampers.Damper, got {self.damper!r}")
+        if not self.damper.smooth:
+            raise ValueError(f"the {self.damper.name} force is discontinuous (an exact sign): "
+                             f"in a car it would make the equations of motion discontinuous "
+                             f"at every stroke reversal; smooth it (BinghamParams(v_smooth=...))")
         object.__setattr__(self, "force_scale", check_positive("force_scale", self.force_scale))
         for name in ("b_min", "b_max"):
             object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))

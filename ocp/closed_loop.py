@@ -197,8 +197,10 @@ def plant_function(vehicle, actuators, integrator, dt: float, substeps: int = 1)
     (state ``a``, empty for ideal ones) + plant over one sample. ``substeps`` integrator
     steps per sample apply to a loop with an MR damper (a held force is integrated in one
     step: exactly by zoh)."""
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
     if has_continuous(actuators):
-        f = _coupled_plant(vehicle, actuators, integrator, dt, substeps)
+        f = _coupled_plant(vehicle, actuators, integrator, dt, int(substeps))
     else:
         step = integrator.step_function(vehicle, dt)
         x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)

@@ -17,6 +17,7 @@ from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import QuarterCar, QuarterCarSeat
 
 __all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "VALIDATION_PEAK_FORCE",
+           "VALIDATION_PEAK_VELOCITY",
            "BINGHAM_SMOOTHING", "car_force_scale", "make_damper_actuator", "make_vehicle",
            "make_road", "make_controller", "parse_overrides"]
 

@@ -100,7 +100,8 @@ def _choose_integration(vehicle, actuators, integrator, substeps, dt):
         reason = scheme.supports(vehicle)
         if reason:
             raise ValueError(reason)
-    if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
+    if (isinstance(substeps, bool) or not isinstance(substeps, (int, float, np.integer))
+            or not np.isfinite(substeps) or int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
     return scheme, int(substeps)
 

@@ -16,9 +16,12 @@ plant, so the Nyquist frequency ``1/(2 dt)`` must also exceed the fastest mode
 in ``substeps`` steps ``h = dt/substeps`` per sample. The damper states are stiff
 (Spencer: an eigenvalue near −9e4 s⁻¹ at 1 m/s), and at rest they are not: so an
 explicit method is judged where it matters — the one-step map's Jacobian
-``∂X_{k+1}/∂X_k`` at damper velocities ±1 m/s, at the damper's
+``∂X_{k+1}/∂X_k`` with every damper moving at ±1 m/s and at rest (a smoothed Coulomb
+term is steepest there), at the damper's
 :meth:`~models.dampers.Damper.operating_points` (internal states at rest and
-saturated) and at both ends of the voltage range, must have spectral radius ≤ 1.
+saturated) and at both ends of the voltage range, must have spectral radius ≤ 1. Ideal
+actuators beside an MR damper (the seat's) still hold their force over a sample: that
+sampled loop is judged over the whole sample, as without an MR damper.
 """
 from __future__ import annotations
 
@@ -56,24 +59,33 @@ def sampled_spectral_radius(integrator, vehicle, actuators, dt: float) -> float:
     return radius
 
 
-def _operating_points(vehicle, actuators, dt):
-    """``(X, p)`` pairs: the car moving its damper(s) at ±:data:`OPERATING_VELOCITY`, the
-    damper states at their operating points, commands at the ends of their ranges."""
-    upper = [vehicle.state_index(up) for up, _ in vehicle.damper_ends]
-    for sign in (1.0, -1.0):
-        x = np.zeros(vehicle.nx)
-        x[upper] = sign * OPERATING_VELOCITY  # lower ends at rest: v_rel = ±1 m/s
+def _car_state_with_damper_velocity(vehicle, v: float) -> np.ndarray:
+    """The least-norm car state whose every damper moves at ``v`` [m/s] (``Cv x = v``)."""
+    cv = vehicle.damper_velocity_matrix()
+    return np.linalg.pinv(cv) @ np.full(cv.shape[0], v)
+
+
+def _operating_points(vehicle, actuators, velocities):
+    """``(X, p)`` pairs: the car moving every damper at each of ``velocities``, the
+    damper states at their operating points for it, commands at the ends of their
+    ranges (a held actuator's force at its damping extremes)."""
+    for v in velocities:
+        x = _car_state_with_damper_velocity(vehicle, v)
         choices = []
         for act in actuators:
             if act.continuous:
-                z_points = act.damper.operating_points(sign * OPERATING_VELOCITY)
                 volts = sorted(set(act.damper.voltage_range))
-                choices.append([(z, u) for z in z_points for u in volts])
-            else:  # a held force at the damping extremes
-                choices.append([([], -b * sign * OPERATING_VELOCITY) for b in (act.b_min, act.b_max)])
+                choices.append([(z, u) for z in act.damper.operating_points(v) for u in volts])
+            else:
+                choices.append([([], -b * v) for b in (act.b_min, act.b_max)])
         for combo in itertools.product(*choices):
             X = np.concatenate([x] + [np.asarray(z, dtype=float) for z, _ in combo])
             yield X, np.array([u for _, u in combo], dtype=float)
+
+
+#: damper velocities [m/s] of the stiffness check: moving both ways (Bouc-Wen, Spencer:
+#: stiff with |ẋ|) and at rest (a smoothed Coulomb term: steepest at ẋ = 0)
+STIFFNESS_VELOCITIES = (OPERATING_VELOCITY, -OPERATING_VELOCITY, 0.0)
 
 
 def coupled_spectral_radius(integrator, vehicle, actuators, h: float, dt: float) -> float:
@@ -83,30 +95,59 @@ def coupled_spectral_radius(integrator, vehicle, actuators, h: float, dt: float)
     X, p = ca.SX.sym("X", sub.size1_in(0)), ca.SX.sym("p", sub.size1_in(1))
     jac = ca.Function("substep_jacobian", [X, p], [ca.jacobian(sub(X, p, 0.0, 0.0), X)])
     return max(float(np.max(np.abs(np.linalg.eigvals(np.array(jac(X0, p0), dtype=float)))))
-               for X0, p0 in _operating_points(vehicle, actuators, dt))
+               for X0, p0 in _operating_points(vehicle, actuators, STIFFNESS_VELOCITIES))
+
+
+def coupled_sampled_radius(integrator, vehicle, actuators, dt: float, substeps: int) -> float:
+    """Largest spectral radius of one whole sample of the car + MR dampers when the held
+    actuators feed back ``u_i = −b_i v_i(x_k)`` at their damping extremes (the sampled
+    loop that :func:`sampled_spectral_radius` judges without an MR damper), linearised at
+    rest with the MR dampers' voltage at both ends of its range."""
+    sub = coupled_substep(vehicle, actuators, integrator, dt / substeps, dt)
+    X, p = ca.SX.sym("X", sub.size1_in(0)), ca.SX.sym("p", sub.size1_in(1))
+    Y = X
+    for _ in range(substeps):
+        Y = sub(Y, p, 0.0, 0.0)
+    v = vehicle.damper_velocity(X[:vehicle.nx])
+    jac = ca.Function("sample_jacobians", [X, p],
+                      [ca.jacobian(Y, X), ca.jacobian(Y, p), ca.jacobian(v, X)])
+    held = [i for i, a in enumerate(actuators) if not a.continuous]
+    radius = 0.0
+    for X0, p0 in _operating_points(vehicle, actuators, (0.0,)):
+        fx, fp, jv = (np.array(m, dtype=float) for m in jac(X0, p0))
+        for b in itertools.product(*[(actuators[i].b_min, actuators[i].b_max) for i in held]):
+            m = fx - fp[:, held] @ np.diag(b) @ jv[held]
+            radius = max(radius, float(np.max(np.abs(np.linalg.eigvals(m)))))
+    return radius
 
 
 def _check_coupled(integrator, vehicle, actuators, dt: float, substeps: int) -> None:
-    if not integrator.explicit:
-        return
-    h = dt / substeps
-    radius = coupled_spectral_radius(integrator, vehicle, actuators, h, dt)
-    if radius <= 1.0 + _TOL:
-        return
-    lo, hi = 0.0, h
-    for _ in range(30):
-        mid = 0.5 * (lo + hi)
-        if coupled_spectral_radius(integrator, vehicle, actuators, mid, dt) <= 1.0 + _TOL:
-            lo = mid
-        else:
-            hi = mid
     dampers = ", ".join(a.damper.name for a in actuators if a.continuous)
-    raise ValueError(
-        f"a step of {h:.3g} s (dt = {dt:g} s / {substeps} substep(s)) is unstable with the "
-        f"explicit {integrator.name} integrator for {vehicle.name} with the {dampers} MR "
-        f"damper: its internal states are stiff (spectral radius {radius:.3g} > 1 at "
-        f"{OPERATING_VELOCITY:g} m/s); use steps below {lo:.3g} s (substeps >= "
-        f"{int(np.ceil(dt / lo))}) or the L-stable rodas4 integrator")
+    h = dt / substeps
+    if integrator.explicit:
+        radius = coupled_spectral_radius(integrator, vehicle, actuators, h, dt)
+        if radius > 1.0 + _TOL:
+            lo, hi = 0.0, h
+            for _ in range(30):
+                mid = 0.5 * (lo + hi)
+                if coupled_spectral_radius(integrator, vehicle, actuators, mid, dt) <= 1.0 + _TOL:
+                    lo = mid
+                else:
+                    hi = mid
+            raise ValueError(
+                f"a step of {h:.3g} s (dt = {dt:g} s / {substeps} substep(s)) is unstable with "
+                f"the explicit {integrator.name} integrator for {vehicle.name} with the "
+                f"{dampers} MR damper, which makes the equations stiff (spectral radius "
+                f"{radius:.3g} > 1 at its operating points); use steps below {lo:.3g} s "
+                f"(substeps >= {int(np.ceil(dt / lo))}) or the L-stable rodas4 integrator")
+    if all(a.continuous for a in actuators):
+        return
+    radius = coupled_sampled_radius(integrator, vehicle, actuators, dt, substeps)
+    if radius > 1.0 + _TOL:
+        raise ValueError(
+            f"dt = {dt:g} s is too long for the force held by the ideal actuator(s) of "
+            f"{vehicle.name} (with the {dampers} MR damper): the sampled loop has spectral "
+            f"radius {radius:.3g} > 1 at the damping limits; use a smaller dt")
 
 
 def fastest_mode(vehicle, actuators) -> float:

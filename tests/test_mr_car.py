@@ -2,7 +2,7 @@
 import json
 import subprocess
 import sys
-from dataclasses import fields, replace
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -13,15 +13,15 @@ from conftest import MR_FORCE_RTOL, MR_STATE_RTOL, RODAS4_RATIO_MIN
 from controllers.passive import Passive
 from controllers.skyhook import Skyhook
 from models.actuator import SemiActiveActuator
-from models.dampers import BoucWen, Spencer, SpencerParams
+from models.dampers import Bingham, BinghamParams, BoucWen, Spencer, SpencerParams
 from models.dampers.spencer import filtered_voltage_for_force
 from models.mr_actuator import MRDamperActuator
 from models.roads import BumpRoad, ISO8608Road
 from models.vehicles import QuarterCar
 from ocp.closed_loop import actuator_state0, plant_function
 from ocp.discretize import get_integrator
-from ocp.factory import (CAR_DAMPERS, VALIDATION_PEAK_FORCE, car_force_scale, make_controller,
-                         make_damper_actuator, make_vehicle)
+from ocp.factory import (CAR_DAMPERS, VALIDATION_PEAK_FORCE, VALIDATION_PEAK_VELOCITY,
+                         car_force_scale, make_controller, make_damper_actuator, make_vehicle)
 from ocp.hysteresis import hysteresis_loop
 from ocp.implicit import rosenbrock_step
 from ocp.reference import scipy_replay
@@ -74,8 +74,9 @@ def test_car_force_scales_come_from_the_validation_loops(name):
         damper = type(damper)()  # the published model, exact sign
     loop = hysteresis_loop(damper, voltage=damper.voltage_range[1])
     assert loop.peak_force == pytest.approx(VALIDATION_PEAK_FORCE[name], rel=1e-5)
-    assert car_force_scale(name, 4000.0) * VALIDATION_PEAK_FORCE[name] == pytest.approx(
-        4000.0 * float(np.max(np.abs(loop.v))), rel=1e-4)
+    assert VALIDATION_PEAK_VELOCITY == pytest.approx(float(np.max(np.abs(loop.v))), rel=1e-4)
+    assert car_force_scale(name, 4000.0) == pytest.approx(
+        4000.0 * VALIDATION_PEAK_VELOCITY / loop.peak_force, rel=1e-5)
 
 
 def test_mr_plant_at_rest_stays_at_rest():
@@ -122,14 +123,21 @@ def test_horizon_and_stepping_modes_agree_with_an_mr_damper(spencer_car):
     np.testing.assert_allclose(s.commands, h.commands, rtol=0, atol=1e-12)
 
 
-def test_seat_car_mixes_an_mr_suspension_damper_and_an_ideal_seat_actuator():
+def test_seat_car_mixes_an_mr_suspension_damper_and_an_ideal_lagged_seat_actuator():
+    """State bookkeeping: Spencer's [y, z, u_f] beside a seat actuator's delay line and lag."""
     seat, acts = make_vehicle("seat", damper="spencer")
+    acts = (acts[0], SemiActiveActuator(b_max=1000.0, lag=0.01, delay=0.002))
     assert acts[0].continuous and not acts[1].continuous
+    assert actuator_state0(acts, 1e-3).size == 3 + 3  # damper states; 2 delayed + 1 lagged b
     road = BumpRoad()
     h = simulate(road, seat, Skyhook("continuous"), actuators=acts, duration=0.5)
     s = simulate(road, seat, Skyhook("continuous"), actuators=acts, duration=0.5, mode="stepping")
     np.testing.assert_allclose(s.x, h.x, rtol=0, atol=1e-13)
     assert h.command_names == ("voltage [V]", "damping [N·s/m]")
+    # the seat force is the lagged coefficient times the seat damper velocity, never ahead
+    v_seat = h.outputs["seat_velocity"]
+    assert np.all(h.u[:, 1] * v_seat <= 1e-12)
+    assert np.all(np.abs(h.u[:3, 1]) < 1e-12)  # b starts at b_min = 0 and the demand is delayed
 
 
 def test_explicit_rk4_is_refused_at_a_step_the_stiff_damper_cannot_take(spencer_car):
@@ -160,6 +168,10 @@ def test_bad_mr_configurations_are_rejected(spencer_car):
         make_damper_actuator("spencer", SemiActiveActuator(lag=0.01))
     with pytest.raises(ValueError, match="unknown damper"):
         make_damper_actuator("magic", SemiActiveActuator())
+    with pytest.raises(ValueError, match="substeps must be a positive integer"):
+        simulate(vehicle=car, actuators=acts, duration=0.1, substeps=float("nan"))
+    with pytest.raises(ValueError, match="force is discontinuous"):
+        MRDamperActuator(Bingham())  # the exact sign
     from ocp.bound import clairvoyant_bound
     with pytest.raises(ValueError, match="posed for ideal semi-active actuators"):
         clairvoyant_bound(ISO8608Road(), car, actuators=acts, duration=0.2)
@@ -175,7 +187,7 @@ def test_voltage_less_models_run_passive_only():
         assert np.all(run.commands == 0.0) and np.all(np.isfinite(run.u))
 
 
-def test_inverse_model_gives_the_nearer_end_for_unreachable_forces():
+def test_inverse_model_hits_reachable_forces_and_the_nearer_end_otherwise():
     p = SpencerParams()
     d = Spencer(p)
     x, v, y, z = 0.01, 0.2, 0.01, 0.004
@@ -185,20 +197,58 @@ def test_inverse_model_gives_the_nearer_end_for_unreachable_forces():
     assert filtered_voltage_for_force(p, x, v, y, z, bottom - 1000.0) == 0.0
     sym = ca.SX.sym("F")
     f = ca.Function("inv", [sym], [filtered_voltage_for_force(p, x, v, y, z, sym)])
-    for force in np.linspace(bottom - 100, top + 100, 13):
-        assert float(f(force)) == pytest.approx(filtered_voltage_for_force(p, x, v, y, z, force), abs=1e-12)
+    for force in np.linspace(bottom, top, 9):
+        u = float(f(force))
+        assert 0.0 <= u <= p.v_max
+        assert float(d.force(x, v, [y, z, u], 0.0)) == pytest.approx(force, rel=1e-9)
+
+
+def test_the_mr_damper_resists_motion_and_dissipates_energy(spencer_car):
+    """Sign convention, physically: sliding with z saturated, the car force opposes the
+    stroke (u·v < 0 on the body); over a bump the damper takes energy out."""
+    car, acts = spencer_car
+    mr = acts[0]
+    for v in (0.5, -0.5):
+        for z, volt in [(zz, u) for zz in mr.damper.operating_points(v)[1:] for u in (0.0, 2.25)]:
+            assert float(mr.force(0.0, v, z, volt)) * v < 0.0
+    run = simulate(BumpRoad(), car, Passive(), actuators=acts, duration=2.0)
+    v_rel = run.outputs["damper_velocity"]
+    assert -np.sum(run.u[:, 0] * v_rel) * run.info["dt"] > 1.0  # J, taken out of the car
+
+
+def test_stiffness_check_judges_every_damper_where_it_is_stiff():
+    """A seat MR damper is judged at its own velocity; a smoothed Coulomb term at rest;
+    a held force beside an MR damper in its sampled loop."""
+    seat = make_vehicle("seat")[0]
+    seat_mr = (SemiActiveActuator(), MRDamperActuator(Spencer(), 0.5, b_max=1000.0))
+    with pytest.raises(ValueError, match="unstable with the explicit rk4"):
+        simulate(BumpRoad(), seat, actuators=seat_mr, duration=0.1, integrator="rk4", substeps=1)
+    bingham = (make_damper_actuator("bingham", SemiActiveActuator()),)
+    with pytest.raises(ValueError, match=r"bingham MR damper.*substeps >= 2"):
+        simulate(BumpRoad(), QuarterCar(), actuators=bingham, duration=0.1, dt=2e-3,
+                 integrator="rk4", substeps=1)
+    stiff_seat = (make_damper_actuator("spencer", SemiActiveActuator()),
+                  SemiActiveActuator(b_max=60_000.0))
+    with pytest.raises(ValueError, match="too long for the force held by the ideal actuator"):
+        simulate(BumpRoad(), seat, Passive(60_000.0), actuators=stiff_seat, dt=4e-3, duration=0.1)
+
+
+def test_a_voltage_input_needs_an_inverse_model():
+    class NoInverse(BoucWen):
+        voltage_range = (0.0, 2.0)
+
+    with pytest.raises(NotImplementedError, match="no inverse model"):
+        MRDamperActuator(NoInverse()).command(100.0, 0.0, 0.1, [0.0], 1e-3)
 
 
 def test_bingham_smooth_sign_is_optional():
-    from models.dampers import Bingham, BinghamParams
     exact, smooth = Bingham(), Bingham(BinghamParams(v_smooth=0.005))
     assert float(exact.force(0, 0.001, [], 0)) == pytest.approx(670 + 5 - 95)
     assert float(smooth.force(0, 0.001, [], 0)) == pytest.approx(670 * np.tanh(0.2) + 5 - 95)
     assert float(smooth.force(0, 0.5, [], 0)) == pytest.approx(float(exact.force(0, 0.5, [], 0)))
-    assert {f.name for f in fields(BinghamParams)} >= {"v_smooth"}
+    assert smooth.smooth and not exact.smooth
     with pytest.raises(ValueError, match="v_smooth must be non-negative"):
         BinghamParams(v_smooth=-1.0)
-    assert isinstance(BoucWen().operating_points(1.0), list)
 
 
 def test_cli_simulates_the_spencer_car(tmp_path):

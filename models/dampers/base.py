@@ -59,10 +59,20 @@ class Damper(ABC):
         ``v`` [m/s] (the stiffness check of explicit steps); default: at rest."""
         return [self.rest_state()]
 
+    @property
+    def smooth(self) -> bool:
+        """Whether the force is a continuous function of the state (needed in a car, whose
+        equations of motion it enters)."""
+        return True
+
     def command_for_force(self, x, v, z, force, dt: float):
         """Command voltage [V] (CasADi) that makes the damper deliver ``force`` [N] over the
         next sample of ``dt`` [s] from the state ``z`` — the inverse model. A model
-        without a voltage input (:attr:`voltage_range` ``(0, 0)``) returns 0."""
+        without a voltage input (:attr:`voltage_range` ``(0, 0)``) returns 0; a model
+        with one must implement it."""
+        if self.voltage_range[1] > 0.0:
+            raise NotImplementedError(f"{type(self).__name__} has a voltage input but no "
+                                      f"inverse model (command_for_force)")
         return 0.0 * force
 
     def _symbols(self):

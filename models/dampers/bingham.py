@@ -54,6 +54,10 @@ class Bingham(Damper):
     def __init__(self, params: BinghamParams | None = None):
         super().__init__(params or BinghamParams())
 
+    @property
+    def smooth(self) -> bool:
+        return self.params.v_smooth > 0.0
+
     def state_derivative(self, x, v, z, u_v):
         return ca.SX(0, 1)
 
