@@ -100,12 +100,20 @@ def make_vehicle(name: str = "quarter-car", overrides: dict | None = None,
     ``b_min`` / ``b_max`` override the suspension damper's actuator; every other name
     must be a field of the vehicle's parameter dataclass. ``damper`` puts an MR damper
     model in place of the ideal suspension actuator (:func:`make_damper_actuator`).
+
+    An MR damper model is the *whole* suspension damper: its off-state (0 V) force is the
+    car's passive damping, the role the thesis' ``bs`` plays beside the ideal actuator
+    (whose ``b_min`` = 0 adds nothing). So with an MR damper ``bs`` defaults to 0 —
+    keeping it would count the off-state damping twice (notebook 05) — unless
+    ``overrides`` sets it.
     """
     try:
         vehicle = VEHICLES[name]()
     except KeyError:
         raise ValueError(f"unknown vehicle {name!r}; choose from {', '.join(VEHICLES)}") from None
     overrides = dict(overrides or {})
+    if damper != "ideal":
+        overrides.setdefault("bs", 0.0)
     actuator_changes = {k: overrides.pop(k) for k in ("b_min", "b_max") if k in overrides}
     if overrides:
         vehicle = vehicle.with_params(**overrides)
