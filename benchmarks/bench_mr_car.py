@@ -2,7 +2,7 @@
 LSODA on the same model at matched accuracy.
 
 Scenario: the thesis quarter car with the Spencer damper scaled to the car
-(``make_vehicle("quarter-car", damper="spencer")``: force ×0.557, the passive bs kept),
+(``make_vehicle("quarter-car", damper="spencer")``: force ×0.557, bs = 0: the MR damper is the whole damper),
 continuous skyhook, ISO 8608 class C at 20 m/s (seed 0), ``--duration`` s (default 2) at
 dt = 1 ms. Our run: ``simulate`` with its defaults — Rodas4 in 10 substeps of 0.1 ms per
 sample, the controller, the inverse model (command voltage), the car and the damper

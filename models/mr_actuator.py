@@ -20,6 +20,11 @@ by ``s`` (Bouc-Wen and Bingham alike; tested). The factory's car scale
 stroke (2.5 Hz, 1.5 cm, top voltage) equal to what the ideal actuator's ``b_max``
 delivers at that stroke's peak velocity.
 
+**The whole suspension damper.** The MR damper's off-state (0 V) force is the car's
+passive damping; :func:`ocp.factory.make_vehicle` therefore sets the car's parallel
+``bs`` to 0 with an MR damper (unless told otherwise), which would otherwise count the
+off-state damping twice.
+
 **Static preload** ``F_rest = F(0, 0, z_rest, 0)`` (the accumulator: −k1·x0 for Spencer,
 −k0·x0 for Bouc-Wen, f0 for Bingham) is carried by the static equilibrium like the gas
 spring's preload, so the car's equilibrium is unchanged.
