@@ -44,8 +44,9 @@ SMOOTH_MAX_DEV, SMOOTH_RMS_DEV = 0.25, 0.085
 ODD_ATOL = 1e-12
 
 #: car + Spencer run (Rodas4, default 0.1 ms substeps) vs its commands replayed through
-#: scipy Radau at rtol 1e-11: measured 1.2e-6 (states, relative to their peaks) and 1.6e-5
-#: (force, relative to its peak) over 0.3 s of ISO C; bounds with margin
+#: scipy Radau at rtol 1e-11: measured 6.4e-7 (states, relative to their peaks) and 1.0e-5
+#: (force, relative to its peak) over 0.3 s of ISO C (1.2e-6 / 1.6e-5 with bs = 1000 kept);
+#: bounds with margin
 MR_STATE_RTOL, MR_FORCE_RTOL = 1e-5, 1e-4
 #: Rodas4 local error O(h^5): halving h divides it by ~2^5 (measured 24.6 and 28.1 on the
 #: van der Pol test problem below)
