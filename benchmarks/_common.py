@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import gc
+import json
 import os
 import platform
 import statistics
@@ -16,7 +17,8 @@ import scipy
 
 from ocp.codegen import find_compiler
 
-__all__ = ["log", "timed", "machine_facts", "add_repeat_arguments", "scipy_repeats"]
+__all__ = ["log", "timed", "machine_facts", "add_repeat_arguments", "scipy_repeats",
+           "write_json"]
 
 
 def log(msg: str) -> None:
@@ -84,3 +86,10 @@ def scipy_repeats(ap, args) -> int:
     if n < 1:
         ap.error("--scipy-repeats must be >= 1")
     return n
+
+
+def write_json(path, data) -> None:
+    """Write a benchmark's numbers to ``path`` (numpy scalars as floats) and say so."""
+    with open(path, "w") as fh:
+        json.dump(data, fh, indent=2, default=float)
+    log(f"wrote {path}")

@@ -60,7 +60,6 @@ import sys
 sys.dont_write_bytecode = True  # write nothing into the checkout (no __pycache__)
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import os  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
@@ -75,6 +74,8 @@ from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
 from ocp.bound import BoundError, clairvoyant_bound, gain_fraction, ride_cost_of  # noqa: E402
 from ocp.simulate import simulate  # noqa: E402
+
+from _common import write_json  # noqa: E402
 
 VARIANTS = (("exact", True), ("exact", False), ("limited-memory", True),
             ("limited-memory", False))
@@ -201,9 +202,7 @@ def main(argv=None) -> int:
             report["finer"]["metrics"] = fine.metrics
 
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(report, fh, indent=2, default=float)
-        _log(f"numbers written to {args.json}")
+        write_json(args.json, report)
     return 0
 
 

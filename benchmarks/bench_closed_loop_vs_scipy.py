@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import statistics
 import time
 import timeit
@@ -44,7 +43,8 @@ import timeit
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from _common import add_repeat_arguments, log, machine_facts, scipy_repeats, timed
+from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, timed,
+                     write_json)
 from controllers import Passive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
@@ -419,9 +419,7 @@ def main(argv=None) -> int:
                                  nfev=m["run"]["nfev"]) for m in matched],
                    simulate_breakdown_s=extra["breakdown"],
                    c_equals_vm_bitwise=extra["c_equals_vm_bitwise"], total_seconds=total)
-        with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=2, default=float)
-        log(f"wrote {args.json}")
+        write_json(args.json, out)
     return 0
 
 

@@ -47,7 +47,6 @@ import sys
 sys.dont_write_bytecode = True  # write nothing into the checkout
 
 import argparse
-import json
 import math
 import time
 import timeit
@@ -56,7 +55,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from _common import add_repeat_arguments, log, machine_facts, scipy_repeats, timed
+from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, timed,
+                     write_json)
 from models.dampers import BoucWen, Spencer
 from ocp.codegen import build
 from ocp.hysteresis import hysteresis_loop
@@ -293,9 +293,7 @@ def main(argv=None) -> int:
                                  rtol=p["run"]["rtol"], err=p["run"]["err"],
                                  nfev=p["run"]["nfev"], njev=p["run"]["njev"]) for p in picks],
                    costs=extra, total_seconds=total)
-        with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=2, default=float)
-        log(f"wrote {args.json}")
+        write_json(args.json, out)
     return 0
 
 

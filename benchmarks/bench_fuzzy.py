@@ -38,12 +38,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import json
 import warnings
 
 import numpy as np
 
-from _common import log, machine_facts, timed
+from _common import log, machine_facts, timed, write_json
 from controllers.fuzzy import (FuzzySettings, exact_mamdani, smooth_surface, to_skfuzzy,
                                smooth_surface_numpy)
 from ocp.codegen import build
@@ -133,9 +132,7 @@ def main(argv=None) -> int:
               f"{r['evals_per_s'] / exact:9.3g}")
     print("agreement (max |Δ|): " + ", ".join(f"{k} {v:.2e}" for k, v in agreement.items()))
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"machine": facts, "results": results, "agreement": agreement}, fh,
-                      indent=2)
+        write_json(args.json, {"machine": facts, "results": results, "agreement": agreement})
     return 0
 
 

@@ -71,7 +71,6 @@ import argparse
 import sys
 import collections
 import gc
-import json
 import os
 import time
 import warnings
@@ -81,7 +80,7 @@ import numpy as np
 import osqp
 from scipy.linalg import solve_discrete_are
 
-from _common import log, machine_facts
+from _common import log, machine_facts, write_json
 from controllers.mpc import MPC, MPCSettings
 from controllers.ride_cost import RideCost
 from models.roads import ISO8608Road
@@ -447,13 +446,13 @@ def main(argv=None) -> int:
     print("\nMachine: " + ", ".join(f"{k} {v}" for k, v in facts.items()))
 
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"machine": facts, "ours": [s for s, _ in rows],
-                       "do_mpc": [d for _, d in rows], "osqp_diagnostic": diag,
-                       "soft": args.soft, "target": {"N": TARGET_N, "median_us": TARGET_MEDIAN_US,
-                                                     "p99_us": TARGET_P99_US,
-                                                     "median_pass": ok_med, "p99_pass": ok_p99},
-                       "acados_rti_median_us_from_issue": ACADOS_RTI_MEDIAN_US}, fh, indent=1)
+        write_json(args.json, {"machine": facts, "ours": [s for s, _ in rows],
+                               "do_mpc": [d for _, d in rows], "osqp_diagnostic": diag,
+                               "soft": args.soft,
+                               "target": {"N": TARGET_N, "median_us": TARGET_MEDIAN_US,
+                                          "p99_us": TARGET_P99_US, "median_pass": ok_med,
+                                          "p99_pass": ok_p99},
+                               "acados_rti_median_us_from_issue": ACADOS_RTI_MEDIAN_US})
     return 0
 
 

@@ -2,7 +2,8 @@
 LSODA on the same model at matched accuracy.
 
 Scenario: the thesis quarter car with the Spencer damper scaled to the car
-(``make_vehicle("quarter-car", damper="spencer")``: force ×0.557, bs = 0: the MR damper is the whole damper),
+(``make_vehicle("quarter-car", damper="spencer")``: force ×0.557, bs = 0 — the MR damper
+is the whole damper),
 continuous skyhook, ISO 8608 class C at 20 m/s (seed 0), ``--duration`` s (default 2) at
 dt = 1 ms. Our run: ``simulate`` with its defaults — Rodas4 in 10 substeps of 0.1 ms per
 sample, the controller, the inverse model (command voltage), the car and the damper
@@ -36,12 +37,12 @@ import sys
 sys.dont_write_bytecode = True  # write nothing into the checkout
 
 import argparse
-import json
 import statistics
 
 import numpy as np
 
-from _common import add_repeat_arguments, log, machine_facts, scipy_repeats, timed
+from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, timed,
+                     write_json)
 from models.roads import ISO8608Road
 from ocp.factory import make_controller, make_vehicle
 from ocp.reference import scipy_replay
@@ -112,8 +113,8 @@ def main(argv=None) -> int:
           f"dt 1 ms ({n} samples, {m} Rodas4 substeps each)")
     print(f"# machine: {facts['cpu']}, {facts['cpus_usable']} usable cores, load "
           f"{facts['load_average']}, {facts['compiler']}")
-    print(f"ours: simulate() median {t_sim * 1e3:.1f} ms, compiled call median {t_call * 1e3:.1f} ms "
-          f"= {n / t_call / 1e3:.0f} k samples/s, {n * m / t_call / 1e6:.2f} M integrator steps/s")
+    print(f"ours: simulate() median {t_sim * 1e3:.1f} ms, compiled call median "
+          f"{t_call * 1e3:.1f} ms = {n / t_call / 1e3:.0f} k samples/s, {n * m / t_call / 1e6:.2f} M integrator steps/s")
     print(f"ours vs scipy Radau rtol 1e-11 (replay {ref.seconds:.1f} s): state error "
           f"{ours_err[0]:.2e}, force error {ours_err[1]:.2e}")
     print("\n| LSODA rtol | time [s] | nfev | state error | force error |")
@@ -127,14 +128,12 @@ def main(argv=None) -> int:
               f"{n_scipy} run(s) = {t_lsoda / t_sim:.0f}x our simulate(), "
               f"{t_lsoda / t_call:.0f}x our compiled call")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"machine": facts, "duration": args.duration, "samples": n, "substeps": m,
-                       "ours": {"simulate_median": t_sim, "call_median": t_call,
-                                "state_error": ours_err[0], "force_error": ours_err[1]},
-                       "reference_seconds": ref.seconds, "lsoda_sweep": sweep,
-                       "lsoda_matched_rtol": matched, "lsoda_matched_median": t_lsoda},
-                      fh, indent=2, default=float)
-        log(f"wrote {args.json}")
+        write_json(args.json, {"machine": facts, "duration": args.duration, "samples": n,
+                               "substeps": m,
+                               "ours": {"simulate_median": t_sim, "call_median": t_call,
+                                        "state_error": ours_err[0], "force_error": ours_err[1]},
+                               "reference_seconds": ref.seconds, "lsoda_sweep": sweep,
+                               "lsoda_matched_rtol": matched, "lsoda_matched_median": t_lsoda})
     return 0
 
 

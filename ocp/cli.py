@@ -13,7 +13,7 @@ from ocp.compare import compare, comparison_table
 from ocp.discretize import integrator_names
 from ocp.factory import (CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES, make_controller,
                          make_road, make_vehicle, parse_overrides)
-from ocp.implicit import IMPLICIT_METHODS  # importing registers radau and rodas4
+from ocp.implicit import IMPLICIT_METHODS
 from ocp.hysteresis import hysteresis_loop
 from ocp.identify import MODELS as IDENTIFIABLE
 from ocp.identify import identify_csv

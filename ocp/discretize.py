@@ -98,8 +98,15 @@ def register_integrator(integrator: Integrator) -> None:
     _INTEGRATORS[integrator.name] = integrator
 
 
+def _register_builtin() -> None:
+    """Register the implicit methods of :mod:`ocp.implicit` (imported here, not at module
+    load: that module builds on this one)."""
+    import ocp.implicit  # noqa: F401  (registers radau and rodas4 on import)
+
+
 def get_integrator(name: str) -> Integrator:
     """The registered integrator called ``name``."""
+    _register_builtin()
     try:
         return _INTEGRATORS[name]
     except KeyError:
@@ -108,6 +115,7 @@ def get_integrator(name: str) -> Integrator:
 
 
 def integrator_names() -> list:
+    _register_builtin()
     return sorted(_INTEGRATORS)
 
 

@@ -25,7 +25,6 @@ from ocp.closed_loop import (actuator_state0, closed_loop_step, has_continuous, 
                              plant_function)
 from ocp.codegen import build, build_cached, generated_source
 from ocp.discretize import get_integrator
-from ocp.implicit import Rodas4  # noqa: F401  (importing registers radau and rodas4)
 from ocp.metrics import compute_metrics
 from ocp.result import SimulationResult
 from ocp.stability import check_step_size
@@ -125,8 +124,8 @@ def _equilibrium(vehicle, w0: float) -> np.ndarray:
 
 def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0,
              dt: float = 1e-3, integrator: str | None = None, actuators=None,
-             substeps: int | None = None, mode: str | None = None, backend: str = "auto", cache_dir=None,
-             compiler: str | None = None, x0=None, progress: bool = False) -> SimulationResult:
+             substeps: int | None = None, mode: str | None = None, backend: str = "auto",
+             cache_dir=None, compiler: str | None = None, x0=None, progress: bool = False) -> SimulationResult:
     """Simulate a vehicle with a controller over a road.
 
     Parameters

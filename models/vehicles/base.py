@@ -167,8 +167,8 @@ class Vehicle(ABC):
         """Relative displacement across each controllable damper [m] (extension
         positive), zero at the static equilibrium on any road height: the position states
         of :attr:`damper_ends` (``vs → xs``)."""
-        return ca.vertcat(*[x[self.state_index("x" + upper[1:])] - x[self.state_index("x" + lower[1:])]
-                            for upper, lower in self.damper_ends])
+        pos = {v: self.state_index("x" + v[1:]) for pair in self.damper_ends for v in pair}
+        return ca.vertcat(*[x[pos[upper]] - x[pos[lower]] for upper, lower in self.damper_ends])
 
     def default_actuators(self) -> tuple:
         """One semi-active actuator per controllable force (thesis defaults)."""
