@@ -72,8 +72,8 @@ from controllers import OutputLQR, Passive, Skyhook  # noqa: E402
 from controllers.ride_cost import RideCost  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
-from ocp.bound import BoundError, clairvoyant_bound, gain_fraction, ride_cost_of  # noqa: E402
-from ocp.simulate import simulate  # noqa: E402
+from ocp.optimize.bound import BoundError, clairvoyant_bound, gain_fraction, ride_cost_of  # noqa: E402
+from ocp.sim.simulate import simulate  # noqa: E402
 
 from _common import write_json  # noqa: E402
 

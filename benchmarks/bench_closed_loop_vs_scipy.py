@@ -17,7 +17,7 @@ Timed (``time.perf_counter``, median of repeats, all in this one process):
 
 * ours, exact ZOH/FOH and RK4: ``simulate(...)`` end to end (road sampling, loop
   assembly, cache lookup, run, metrics) and the bare compiled whole-horizon call
-  ``b.function(x0, c0, a0, W0, W1)`` (``a0`` empty: ideal actuators) (built once as ``ocp.simulate._run_horizon`` does);
+  ``b.function(x0, c0, a0, W0, W1)`` (``a0`` empty: ideal actuators) (built once as ``ocp.sim.simulate._run_horizon`` does);
   the CasADi VM (``backend="vm"``) for context;
 * scipy ``solve_ivp`` LSODA and RK45 (``t_eval`` = the 1 ms grid), with and without
   ``max_step = dt``, swept over rtol = 1e-3 … 1e-10 (atol = rtol·1e-3); for each of our
@@ -48,12 +48,12 @@ from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, ti
 from controllers import Passive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import closed_loop_step, horizon_function
+from ocp.sim.assembly import closed_loop_step, horizon_function
 from ocp.codegen import build_cached, generated_source
 
-from ocp.discretize import get_integrator
-from ocp.metrics import compute_metrics
-from ocp.simulate import simulate
+from ocp.integrators import get_integrator
+from ocp.sim.metrics import compute_metrics
+from ocp.sim.simulate import simulate
 
 DURATION, DT = 10.0, 1e-3
 RTOLS = tuple(10.0 ** -k for k in range(3, 11))  # 1e-3 … 1e-10
@@ -122,7 +122,7 @@ def run_ours(prob: Problem, errors: Errors, repeats: int) -> tuple[list, dict]:
         r0 = simulate(prob.road, prob.car, prob.controller, integrator=integ, backend=backend,
                       **sim_kw)
         first = time.perf_counter() - first
-        # the bare whole-horizon call, built once like ocp.simulate._run_horizon does
+        # the bare whole-horizon call, built once like ocp.sim.simulate._run_horizon does
         law = control_law(prob)
         step = closed_loop_step(prob.car, prob.car.default_actuators(), law,
                                 get_integrator(integ), DT)
@@ -190,12 +190,12 @@ def control_law(prob: Problem):
 
 
 def horizon_key(step, n: int) -> bytes:
-    """The cache key material ``ocp.simulate._run_horizon`` uses (same library)."""
+    """The cache key material ``ocp.sim.simulate._run_horizon`` uses (same library)."""
     return generated_source(step) + f"\nhorizon_function(step, {n})".encode()
 
 
 def build_horizon(step, n: int, **opts):
-    """Build the whole-horizon function as ``ocp.simulate._run_horizon`` does."""
+    """Build the whole-horizon function as ``ocp.sim.simulate._run_horizon`` does."""
     return build_cached("closed_loop", horizon_key(step, n), lambda: horizon_function(step, n),
                         **opts)
 

@@ -38,7 +38,7 @@ hard by default, soft (slack, penalty 1e4) with ``--soft``. Force scaled to kN
 3000, warm start from the previous solution) and ``nlpsol_opts={"ipopt.print_level": 0,
 "print_time": 0, "ipopt.sb": "yes"}`` plus ``"record_time": True`` (only so that IPOPT's
 own ``t_wall_total`` is in the stats). Closed loop on our compiled plant
-(``ocp.closed_loop.plant_function(car, car.default_actuators(), zoh, dt)``, which also
+(``ocp.sim.assembly.plant_function(car, car.default_actuators(), zoh, dt)``, which also
 passes the demand through the actuator), from the same initial state and road samples
 as ``simulate`` (the road is sampled on the same 2 s grid: IPOPT's iteration counts on
 these degenerate constraints change even with ~1e-16 differences in the road). The tvp
@@ -85,10 +85,10 @@ from controllers.mpc import MPC, MPCSettings
 from controllers.ride_cost import RideCost
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import plant_function
+from ocp.sim.assembly import plant_function
 from ocp.codegen import build
-from ocp.discretize import get_integrator
-from ocp.simulate import simulate
+from ocp.integrators import get_integrator
+from ocp.sim.simulate import simulate
 
 HORIZONS = (10, 20, 40)
 DT = 1e-3

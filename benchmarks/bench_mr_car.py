@@ -10,7 +10,7 @@ sample, the controller, the inverse model (command voltage), the car and the dam
 states all in one compiled whole-horizon function.
 
 Reference: the run's recorded voltages held over each sample and integrated by
-``ocp.reference.scipy_replay`` with scipy's Radau at rtol 1e-11, atol 1e-13 (compiled
+``ocp.sim.reference.scipy_replay`` with scipy's Radau at rtol 1e-11, atol 1e-13 (compiled
 right-hand side and exact Jacobian), restarting at every sample as the voltage jumps.
 
 Error: ``max |x − x_ref| / max |x_ref|`` per car state (worst state), and
@@ -45,8 +45,8 @@ from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, ti
                      write_json)
 from models.roads import ISO8608Road
 from ocp.factory import make_controller, make_vehicle
-from ocp.reference import scipy_replay
-from ocp.simulate import simulate
+from ocp.sim.reference import scipy_replay
+from ocp.sim.simulate import simulate
 
 RTOLS = tuple(10.0 ** (-k / 2) for k in range(6, 23))  # 1e-3, 3.2e-4, …, 1e-11
 ATOL_FACTOR = 1e-3

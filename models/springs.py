@@ -38,7 +38,7 @@ compression.)
 
 **Full compression.** The model is defined only for ``δ < L0``. Past it the CasADi
 expression is not finite (``inf`` at ``δ = L0``, NaN beyond: a negative base to a
-non-integer power), so :func:`ocp.simulate.simulate` raises its ``SimulationError``
+non-integer power), so :func:`ocp.sim.simulate.simulate` raises its ``SimulationError``
 instead of returning a result; :meth:`GasSpring.check_compression` checks a computed
 trajectory against a chosen margin. Physically the force diverges as ``δ → L0``, so a
 well-resolved simulation cannot reach it; the guard catches under-resolved steps.

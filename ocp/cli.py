@@ -8,18 +8,18 @@ import argparse
 import json
 import sys
 
-from ocp.bound import clairvoyant_bound
-from ocp.compare import compare, comparison_table
-from ocp.discretize import integrator_names
+from ocp.optimize.bound import clairvoyant_bound
+from ocp.studies.compare import compare, comparison_table
+from ocp.integrators import integrator_names
 from ocp.factory import (CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES, make_controller,
                          make_road, make_vehicle, parse_overrides)
-from ocp.implicit import IMPLICIT_METHODS
-from ocp.hysteresis import hysteresis_loop
-from ocp.identify import MODELS as IDENTIFIABLE
-from ocp.identify import identify_csv
+from ocp.integrators.implicit import IMPLICIT_METHODS
+from ocp.sim.damper import hysteresis_loop
+from ocp.optimize.identify import MODELS as IDENTIFIABLE
+from ocp.optimize.identify import identify_csv
 from ocp.plots import plot_comparison, plot_hysteresis, plot_result
-from ocp.reproduce import reproduce
-from ocp.simulate import simulate
+from ocp.studies.reproduce import reproduce
+from ocp.sim.simulate import simulate
 
 __all__ = ["main"]
 

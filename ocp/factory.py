@@ -12,7 +12,7 @@ from controllers.skyhook import Groundhook, Hybrid, Skyhook
 import math
 
 from models.dampers import Bingham, BinghamParams, BoucWen, Spencer
-from models.mr_actuator import MRDamperActuator
+from models.actuators.mr import MRDamperActuator
 from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import QuarterCar, QuarterCarSeat
 
@@ -26,7 +26,7 @@ DAMPERS = {"bingham": Bingham, "bouc-wen": BoucWen, "spencer": Spencer}
 #: what drives the suspension force in a car: the ideal actuator or an MR damper model
 CAR_DAMPERS = ("ideal", *DAMPERS)
 #: peak |F| [N] of each model (published parameters, top voltage) on Spencer's validation
-#: stroke, 2.5 Hz × 1.5 cm (``ocp.hysteresis.hysteresis_loop``, dt 2e-5 s; re-measured by
+#: stroke, 2.5 Hz × 1.5 cm (``ocp.sim.damper.hysteresis_loop``, dt 2e-5 s; re-measured by
 #: tests/test_mr_car.py)
 VALIDATION_PEAK_FORCE = {"bingham": 1943.10, "bouc-wen": 1955.34, "spencer": 1691.22}
 #: the validation stroke's peak velocity 2π·2.5 Hz·0.015 m [m/s]

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
-from ocp.compare import TABLE_METRICS, metric_value
+from ocp.studies.compare import TABLE_METRICS, metric_value
 
 __all__ = ["plot_result", "plot_comparison", "plot_ratios", "plot_hysteresis", "save"]
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 
 _F = SemiActiveActuator().function()
 _finite = st.floats(-1e5, 1e5, allow_nan=False)

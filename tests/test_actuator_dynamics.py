@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from controllers import OutputLQR, Passive, Skyhook
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.simulate import simulate
-from ocp.studies import lag_study
+from ocp.sim.simulate import simulate
+from ocp.studies.lag import lag_study
 
 
 def test_lagged_coefficient_follows_the_exact_first_order_step():

@@ -5,13 +5,13 @@ import pytest
 from conftest import FINER_DT_RTOL, FIXED_DAMPING_RTOL, LOCAL_OPTIMA_RTOL, REPLAY_RTOL
 from controllers import OutputLQR, Passive, Skyhook
 from controllers.ride_cost import RideCost
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.bound import (BoundError, BoundResult, ScheduledDamping, clairvoyant_bound,
+from ocp.optimize.bound import (BoundError, BoundResult, ScheduledDamping, clairvoyant_bound,
                        gain_fraction, replay, ride_cost_of)
-from ocp.result import SimulationResult
-from ocp.simulate import simulate
+from ocp.sim.result import SimulationResult
+from ocp.sim.simulate import simulate
 
 ROAD = ISO8608Road("C", speed=20.0, seed=0)
 DURATION, DT = 3.0, 2e-3

@@ -5,10 +5,10 @@ import pytest
 from controllers import Passive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import closed_loop_step, horizon_function
+from ocp.sim.assembly import closed_loop_step, horizon_function
 from ocp.codegen import build, cache_directory
-from ocp.discretize import get_integrator
-from ocp.simulate import simulate
+from ocp.integrators import get_integrator
+from ocp.sim.simulate import simulate
 
 
 def _loop(car, n=500, dt=1e-3):

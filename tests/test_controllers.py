@@ -9,10 +9,10 @@ from controllers.ride_cost import RideCost
 from models.comfort import wk_filter
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.closed_loop import plant_function
-from ocp.discretize import get_integrator
+from ocp.sim.assembly import plant_function
+from ocp.integrators import get_integrator
 from ocp.factory import CONTROLLERS
-from ocp.simulate import simulate
+from ocp.sim.simulate import simulate
 
 VEHICLES = [QuarterCar(), QuarterCarSeat()]
 

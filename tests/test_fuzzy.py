@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from controllers import Passive
-from controllers._fuzzy_rules import CORRECTED_RULES, LABELS, RULES, TABLE_6_1_AS_PRINTED
+from controllers.fuzzy.rules import CORRECTED_RULES, LABELS, RULES, TABLE_6_1_AS_PRINTED
 from controllers.fuzzy import (to_skfuzzy, FuzzyController, FuzzySettings, exact_mamdani, rule_matrix,
                                smooth_surface, smooth_surface_numpy, surface_grid)
 from conftest import ODD_ATOL, SKFUZZY_ATOL, SMOOTH_MAX_DEV, SMOOTH_RMS_DEV
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.simulate import simulate
+from ocp.sim.simulate import simulate
 
 
 ISO_C = ISO8608Road("C", speed=20.0, seed=0)
@@ -269,7 +269,7 @@ def test_fuzzy_reduces_body_acceleration_on_iso_c():
 
 @pytest.fixture(scope="module")
 def tuning():
-    from ocp.fuzzy_tuning import tune_fuzzy
+    from ocp.optimize.tuning import tune_fuzzy
 
     return tune_fuzzy()
 
@@ -295,9 +295,9 @@ def test_tuned_not_worse_than_default_on_most_test_seeds(tuning):
 
 
 def test_tuning_objective_equals_simulated_objective():
-    """The symbolic training loop equals ocp.simulate on the same road and settings."""
+    """The symbolic training loop equals ocp.sim.simulate on the same road and settings."""
     from ocp.codegen import build
-    from ocp.fuzzy_tuning import ride_objective, tuning_objective_function
+    from ocp.optimize.tuning import ride_objective, tuning_objective_function
 
     car, dt, n = QuarterCar(), 2e-3, 500
     s = FuzzySettings(input_sigma=0.2, x_scale=0.08, output_centres=(-1, -0.5, -0.2, 0, 0.2, 0.5, 1))
@@ -319,7 +319,7 @@ def test_tuning_objective_equals_simulated_objective():
 
 
 def test_tuning_rejects_unsupported_setups():
-    from ocp.fuzzy_tuning import tune_fuzzy
+    from ocp.optimize.tuning import tune_fuzzy
 
     with pytest.raises(ValueError, match="fixed input scaling"):
         tune_fuzzy(FuzzySettings(scaling="adaptive"))

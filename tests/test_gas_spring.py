@@ -6,7 +6,7 @@ import pytest
 from models.roads import StepRoad
 from models.springs import P_ATM, GasSpring
 from models.vehicles import GRAVITY, QuarterCar, QuarterCarParams
-from ocp.simulate import SimulationError, simulate
+from ocp.sim.simulate import SimulationError, simulate
 
 KS = QuarterCarParams().ks
 W = QuarterCarParams().ms * GRAVITY

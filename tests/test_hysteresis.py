@@ -8,9 +8,9 @@ from scipy.integrate import solve_ivp
 from models.dampers import Bingham, BoucWen, Spencer
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.hysteresis import hysteresis_loop
-from ocp.implicit import RADAU_A, RADAU_C, radau_step
-from ocp.simulate import simulate
+from ocp.sim.damper import hysteresis_loop
+from ocp.integrators.implicit import RADAU_A, RADAU_C, radau_step
+from ocp.sim.simulate import simulate
 
 
 def test_radau_tableau_and_fifth_order():

@@ -10,10 +10,10 @@ import pytest
 
 from models.dampers import BoucWen, BoucWenParams, Spencer, SpencerParams
 from ocp.codegen import build_cached, generated_source
-from ocp.hysteresis import hysteresis_loop
-from ocp.identify import (DEFAULT_FIXED, MIN_SAMPLES, IdentificationError, identify,
+from ocp.sim.damper import hysteresis_loop
+from ocp.optimize.identify import (DEFAULT_FIXED, MIN_SAMPLES, IdentificationError, identify,
                           identify_csv, load_csv)
-from ocp.implicit import radau_step
+from ocp.integrators.implicit import radau_step
 
 #: Gaussian force noise of the synthetic records, as a fraction of the force RMS
 NOISE = 0.01

@@ -7,8 +7,8 @@ from controllers.mpc import MPC, MPCSettings, condensed_prediction
 from controllers.ride_cost import RideCost
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.bound import ride_cost_of
-from ocp.simulate import simulate
+from ocp.optimize.bound import ride_cost_of
+from ocp.sim.simulate import simulate
 
 
 @pytest.mark.parametrize("vehicle", [QuarterCar(), QuarterCarSeat()], ids=["qc", "seat"])

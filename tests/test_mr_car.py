@@ -12,20 +12,20 @@ from scipy.integrate import solve_ivp
 from conftest import MR_FORCE_RTOL, MR_STATE_RTOL, RODAS4_RATIO_MIN
 from controllers.passive import Passive
 from controllers.skyhook import Skyhook
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 from models.dampers import Bingham, BinghamParams, BoucWen, Spencer, SpencerParams
 from models.dampers.spencer import filtered_voltage_for_force
-from models.mr_actuator import MRDamperActuator
+from models.actuators.mr import MRDamperActuator
 from models.roads import BumpRoad, ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import actuator_state0, plant_function
-from ocp.discretize import get_integrator
+from ocp.sim.assembly import actuator_state0, plant_function
+from ocp.integrators import get_integrator
 from ocp.factory import (CAR_DAMPERS, VALIDATION_PEAK_FORCE, VALIDATION_PEAK_VELOCITY,
                          car_force_scale, make_controller, make_damper_actuator, make_vehicle)
-from ocp.hysteresis import hysteresis_loop
-from ocp.implicit import rosenbrock_step
-from ocp.reference import scipy_replay
-from ocp.simulate import simulate
+from ocp.sim.damper import hysteresis_loop
+from ocp.integrators.implicit import rosenbrock_step
+from ocp.sim.reference import scipy_replay
+from ocp.sim.simulate import simulate
 
 
 def _van_der_pol(t, x):
@@ -172,7 +172,7 @@ def test_bad_mr_configurations_are_rejected(spencer_car):
         simulate(vehicle=car, actuators=acts, duration=0.1, substeps=float("nan"))
     with pytest.raises(ValueError, match="force is discontinuous"):
         MRDamperActuator(Bingham())  # the exact sign
-    from ocp.bound import clairvoyant_bound
+    from ocp.optimize.bound import clairvoyant_bound
     with pytest.raises(ValueError, match="posed for ideal semi-active actuators"):
         clairvoyant_bound(ISO8608Road(), car, actuators=acts, duration=0.2)
 

@@ -6,7 +6,7 @@ import pytest
 
 from models.vehicles import QuarterCar
 from ocp.cli import main
-from ocp.reproduce import ROADS, THESIS, reproduce
+from ocp.studies.reproduce import ROADS, THESIS, reproduce
 
 
 @pytest.fixture(scope="module")

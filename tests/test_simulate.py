@@ -7,7 +7,7 @@ from conftest import EXACT_VS_SCIPY_RTOL, RK4_VS_EXACT_RTOL, STEADY_STATE_RTOL
 from controllers import Passive
 from models.roads import ISO8608Road, SineRoad, StepRoad
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.simulate import simulate
+from ocp.sim.simulate import simulate
 
 
 def _steady_amplitude(t, y, f, periods):
@@ -130,7 +130,7 @@ def test_road_samples_are_cached_for_frozen_roads_only():
     from dataclasses import dataclass
 
     from models.roads import Road
-    from ocp.simulate import _road_samples
+    from ocp.sim.simulate import _road_samples
 
     road = ISO8608Road(seed=9)
     assert _road_samples(road, 1e-3, 100) is _road_samples(ISO8608Road(seed=9), 1e-3, 100)

@@ -9,7 +9,7 @@ model exposes two named functions with inputs ``(x, v, z, u_v)``:
 * ``<name>_force -> F`` — the damper force [N], positive in tension (resisting
   extension, i.e. acting against ``v > 0`` for a dissipative damper).
 
-For a damper in a car (:class:`models.mr_actuator.MRDamperActuator`) a model also says
+For a damper in a car (:class:`models.actuators.mr.MRDamperActuator`) a model also says
 its state at rest (:meth:`Damper.rest_state`), where to linearise it to judge an
 explicit step (:meth:`Damper.operating_points`) and which command voltage delivers a
 demanded force (:meth:`Damper.command_for_force`, its inverse model).
@@ -31,7 +31,7 @@ class Damper(ABC):
     state_names: tuple = ()
     #: the model's voltage range [V] (0–0 for a model without a voltage input)
     voltage_range: tuple = (0.0, 0.0)
-    #: the implicit step its hysteresis loops use by default (``ocp.hysteresis``; measured
+    #: the implicit step its hysteresis loops use by default (``ocp.sim.damper``; measured
     #: per model: the faster at the ~1e-7 accuracy of the default step)
     preferred_integrator: str = "radau"
 

@@ -34,7 +34,7 @@ class BinghamParams:
         Velocity scale [m/s] of a smooth sign, ``sgn(ẋ) ≈ tanh(ẋ/v_smooth)``; 0 (the
         default) keeps the exact sign. In a car the Coulomb term would make the equations
         of motion discontinuous at every stroke reversal, so
-        :class:`~models.mr_actuator.MRDamperActuator` users pass a small scale.
+        :class:`~models.actuators.mr.MRDamperActuator` users pass a small scale.
     """
 
     fc: float = 670.0

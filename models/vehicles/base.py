@@ -17,7 +17,7 @@ import control
 import numpy as np
 from scipy.linalg import expm
 
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 
 __all__ = ["Vehicle", "LinearModel", "GRAVITY"]
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from models._validation import check_fields
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 from models.vehicles.base import GRAVITY, Vehicle
 from models.vehicles.quarter_car import check_mode_frequency
 

@@ -8,7 +8,7 @@ One sample of the closed loop, ``closed_loop_step(x, c, a, w0, w1)``:
    * an ideal semi-active actuator delivers ``u_i = clip(u*_i, dissipative interval at
      v_rel,i)`` (or, with response dynamics, ``−b_i·v_rel,i`` from its lagged
      coefficient, state ``a``), held over the sample;
-   * an MR damper (:class:`models.mr_actuator.MRDamperActuator`, ``continuous``) gets a
+   * an MR damper (:class:`models.actuators.mr.MRDamperActuator`, ``continuous``) gets a
      command voltage from its inverse model, held over the sample, while its force
      follows its internal states (part of ``a``), which evolve with the car;
 3. the outputs ``y = outputs(x, u, w0)`` are read at the sample (with the force applied
@@ -105,7 +105,7 @@ def coupled_rhs(vehicle, actuators, dt: float) -> ca.Function:
     dampers' internal states, ``X = [x; z]``, with the per-actuator parameter ``p`` held
     (command voltage of an MR damper, force of a held actuator) and the road linear from
     ``w0`` (t = 0) to ``w1`` (t = dt). The continuous-time model every coupled step
-    integrates (and :mod:`ocp.reference` hands to scipy)."""
+    integrates (and :mod:`ocp.sim.reference` hands to scipy)."""
     nX = vehicle.nx + _continuous_states(actuators, dt)
     t, X = ca.SX.sym("t"), ca.SX.sym("X", nX)
     p, w0, w1 = ca.SX.sym("p", vehicle.nu), ca.SX.sym("w0"), ca.SX.sym("w1")

@@ -30,7 +30,7 @@ import itertools
 import casadi as ca
 import numpy as np
 
-from ocp.closed_loop import coupled_substep, has_continuous
+from ocp.sim.assembly import coupled_substep, has_continuous
 
 __all__ = ["sampled_spectral_radius", "coupled_spectral_radius", "fastest_mode",
            "check_step_size"]

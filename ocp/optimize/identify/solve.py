@@ -15,7 +15,7 @@ hysteresis (Bouc-Wen's ``z``, Spencer's ``[y, z, u_f]``) in an inner loop and an
 imperfect guess need not be a consistent trajectory.
 
 **Transcription.** One 3-stage Radau IIA collocation interval per sample (``substeps``
-per sample on request), the same tableau as :func:`ocp.implicit.radau_step` (order 5,
+per sample on request), the same tableau as :func:`ocp.integrators.implicit.radau_step` (order 5,
 L-stable, stiffly accurate: the last stage *is* the next sample's state, so an
 interval adds ``3·nz`` variables and ``3·nz`` equality constraints). Between samples
 the stroke is the cubic Hermite interpolant of ``(x_k, v_k, x_{k+1}, v_{k+1})``
@@ -93,9 +93,9 @@ import casadi as ca
 import numpy as np
 
 from models.dampers import BoucWen, BoucWenParams, Spencer, SpencerParams
-from ocp._ipopt import ACCEPTED as _ACCEPTED
-from ocp._ipopt import solve as solve_ipopt
-from ocp.implicit import RADAU_A, RADAU_C
+from ocp.optimize._ipopt import ACCEPTED as _ACCEPTED
+from ocp.optimize._ipopt import solve as solve_ipopt
+from ocp.integrators.implicit import RADAU_A, RADAU_C
 
 __all__ = ["MODELS", "DEFAULT_FIXED", "HESSIANS", "MIN_SAMPLES", "IdentificationError",
            "IdentificationResult", "identify", "identify_csv", "load_csv"]

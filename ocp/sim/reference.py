@@ -2,7 +2,7 @@
 
 :func:`scipy_replay` takes a finished run, holds each sample's recorded command (the
 voltage sent to an MR damper, the force of an ideal actuator) and integrates the
-continuous-time car + damper model (:func:`ocp.closed_loop.coupled_rhs`, the road
+continuous-time car + damper model (:func:`ocp.sim.assembly.coupled_rhs`, the road
 linear within each sample) sample by sample with an adaptive scipy method, restarting
 at every sample boundary where the command jumps. The compiled run's states and forces
 must agree with it to the accuracy of our fixed-step integrator; tests and
@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ocp.closed_loop import coupled_forces, coupled_rhs, has_continuous
+from ocp.sim.assembly import coupled_forces, coupled_rhs, has_continuous
 from ocp.codegen import build
 
 __all__ = ["ReplayResult", "scipy_replay"]

@@ -21,13 +21,13 @@ from controllers.passive import Passive
 from models._validation import check_positive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import (actuator_state0, closed_loop_step, has_continuous, horizon_function,
+from ocp.sim.assembly import (actuator_state0, closed_loop_step, has_continuous, horizon_function,
                              plant_function)
 from ocp.codegen import build, build_cached, generated_source
-from ocp.discretize import get_integrator
-from ocp.metrics import compute_metrics
-from ocp.result import SimulationResult
-from ocp.stability import check_step_size
+from ocp.integrators import get_integrator
+from ocp.sim.metrics import compute_metrics
+from ocp.sim.result import SimulationResult
+from ocp.sim.stability import check_step_size
 
 __all__ = ["simulate", "SimulationError", "MR_SUBSTEP"]
 
@@ -145,8 +145,8 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         the default with an MR damper, whose internal states are stiff), ``"radau"``,
         or any registered one.
     actuators : tuple, optional
-        One per controllable force: :class:`~models.actuator.SemiActiveActuator` (ideal)
-        or :class:`~models.mr_actuator.MRDamperActuator`; default
+        One per controllable force: :class:`~models.actuators.ideal.SemiActiveActuator` (ideal)
+        or :class:`~models.actuators.mr.MRDamperActuator`; default
         ``vehicle.default_actuators()``.
     substeps : int, optional
         Integrator steps per sample with an MR damper (default: steps of at most

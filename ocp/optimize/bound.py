@@ -21,7 +21,7 @@ magnitude on the passive run, ``b`` onto ``[0, 1]``, and the objective by the pa
 run's cost.
 
 The force is held over each sample and the road is a first-order hold, exactly as in
-:func:`ocp.simulate.simulate`, and ``x_0`` is the start ``simulate`` uses. Hence every
+:func:`ocp.sim.simulate.simulate`, and ``x_0`` is the start ``simulate`` uses. Hence every
 causal controller simulated with the same ``dt`` and actuators is a feasible point of
 this program, and the program's *global* optimum is a lower bound on every such
 controller's cost. The program is nonconvex (bilinear in ``b`` and ``x``), so IPOPT
@@ -46,12 +46,12 @@ from controllers.passive import Passive
 from controllers.ride_cost import RideCost
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.discretize import get_integrator
-from ocp._ipopt import ACCEPTED as _ACCEPTED
-from ocp._ipopt import solve as solve_ipopt
-from ocp.metrics import compute_metrics
-from ocp.result import SimulationResult
-from ocp.simulate import simulate
+from ocp.integrators import get_integrator
+from ocp.optimize._ipopt import ACCEPTED as _ACCEPTED
+from ocp.optimize._ipopt import solve as solve_ipopt
+from ocp.sim.metrics import compute_metrics
+from ocp.sim.result import SimulationResult
+from ocp.sim.simulate import simulate
 
 __all__ = ["HESSIANS", "BoundError", "BoundResult", "ScheduledDamping", "clairvoyant_bound",
            "gain_fraction", "replay", "ride_cost_of"]
@@ -75,7 +75,7 @@ class BoundResult:
     result : SimulationResult
         The optimal trajectory as a simulation result: states ``x_0 … x_{N−1}``, the
         vehicle's outputs evaluated on it (``vehicle.outputs``), forces, metrics
-        (:func:`ocp.metrics.compute_metrics`) and ``info`` (``controller`` =
+        (:func:`ocp.sim.metrics.compute_metrics`) and ``info`` (``controller`` =
         ``"clairvoyant bound"``, ``solver_status``, ``iterations``, ``solve_seconds``,
         ``objective`` …).
     b : ndarray, shape (N, nu)

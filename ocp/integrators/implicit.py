@@ -21,19 +21,19 @@ at the step start::
     G K_i = f(t + α_i h, x + Σ_{j<i} a_ij K_j) + Σ_{j<i} (c_ij / h) K_j + γ_i h ∂f/∂t
     x_next = x + Σ_i m_i K_i
 
-For the car coupled with a Spencer damper (7 states) one Rodas4 step is ~2.6 k SX nodes
-against ~77 k for Radau IIA with four Newton iterations (a 21×21 symbolic solve each),
-so it compiles in well under a second and runs ~40× faster per step.
+Rodas4 needs one dense factorisation per step where Radau IIA needs one per Newton
+iteration on a system three times the size, so it is the closed loop's default with an
+MR damper (size and speed of the two: ``benchmarks/README.md``).
 
-:class:`RadauIIA` and :class:`Rodas4` register as the ``"radau"`` and ``"rodas4"``
-integrators of the closed loop.
+:class:`RadauIIA` and :class:`Rodas4` are the ``"radau"`` and ``"rodas4"`` integrators
+of :mod:`ocp.integrators.registry`.
 """
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
-from ocp.discretize import Integrator, register_integrator
+from ocp.integrators.base import Integrator
 
 __all__ = ["RADAU_A", "RADAU_C", "radau_step", "RadauIIA", "RODAS4", "rosenbrock_step",
            "Rodas4", "IMPLICIT_METHODS"]
@@ -167,7 +167,3 @@ class Rodas4(Integrator):
 
     def ode_step(self, rhs, nx: int, h: float):
         return rosenbrock_step(rhs, nx, h, RODAS4)
-
-
-register_integrator(RadauIIA())
-register_integrator(Rodas4())

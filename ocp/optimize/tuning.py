@@ -1,7 +1,7 @@
 """Gradient-based tuning of the fuzzy controller's smooth surface over a training road.
 
 Because :func:`controllers.fuzzy.surface_expression` is differentiable, the whole closed
-loop — plant + semi-active actuator (``ocp.closed_loop.plant_function``, exact ZOH) + the
+loop — plant + semi-active actuator (``ocp.sim.assembly.plant_function``, exact ZOH) + the
 fuzzy law with its parameters as CasADi symbols — is one ``mapaccum`` over the ``N``
 training samples, a function of six numbers only. CasADi's reverse mode gives the
 gradient of the ride objective through all ``N`` steps, the objective and gradient are
@@ -39,10 +39,10 @@ from controllers.passive import Passive
 from models._validation import check_nonnegative, check_positive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.closed_loop import plant_function
+from ocp.sim.assembly import plant_function
 from ocp.codegen import build
-from ocp.discretize import get_integrator
-from ocp.simulate import simulate
+from ocp.integrators import get_integrator
+from ocp.sim.simulate import simulate
 
 __all__ = ["TUNED_PARAMETERS", "TuningResult", "tune_fuzzy", "ride_objective",
            "tuning_objective_function"]
@@ -77,7 +77,7 @@ class TuningResult:
         Per test seed: ``seed`` and, for ``"passive"``, ``"default"`` (the initial
         settings) and ``"tuned"``, the metrics ``rms_body_acc`` [m/s²],
         ``rms_tire_deflection`` [m] and ``objective`` (``J`` on that road), from
-        :func:`ocp.simulate.simulate`.
+        :func:`ocp.sim.simulate.simulate`.
     evaluations : int
         Objective + gradient evaluations.
     seconds : float
@@ -168,7 +168,7 @@ def _road_samples(road, n: int, dt: float) -> np.ndarray:
 
 
 def _equilibrium(vehicle, w0: float) -> np.ndarray:
-    lin = vehicle.linear  # static equilibrium on the road height, as ocp.simulate starts
+    lin = vehicle.linear  # static equilibrium on the road height, as ocp.sim.simulate starts
     return np.linalg.solve(lin.A, -lin.L[:, 0] * w0)
 
 
@@ -202,7 +202,7 @@ def tune_fuzzy(initial: FuzzySettings | None = None, *, vehicle=None, actuators=
     max_iterations : int
         L-BFGS-B iterations.
     backend, cache_dir
-        Passed to :func:`ocp.codegen.build` and :func:`ocp.simulate.simulate`.
+        Passed to :func:`ocp.codegen.build` and :func:`ocp.sim.simulate.simulate`.
     """
     start = time.perf_counter()
     initial = initial or FuzzySettings()

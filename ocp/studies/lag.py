@@ -5,7 +5,7 @@ from dataclasses import replace
 
 from tqdm import tqdm
 
-from ocp.simulate import simulate
+from ocp.sim.simulate import simulate
 
 __all__ = ["lag_study"]
 
@@ -21,7 +21,7 @@ def lag_study(controllers: dict, lags, road, vehicle, *, delay: float = 0.0,
     lags : sequence of float
         First-order lag time constants of the damping coefficient [s].
     road, vehicle
-        As :func:`ocp.simulate.simulate`; the vehicle's default actuators get the lag
+        As :func:`ocp.sim.simulate.simulate`; the vehicle's default actuators get the lag
         (and ``delay`` [s]).
 
     Returns

@@ -1,7 +1,7 @@
 """Hysteresis loops of an MR damper under a sinusoidal piston stroke.
 
 The piston follows ``x(t) = a·sin(2πft)``, ``v = ẋ``; the damper's internal states are
-integrated with an implicit step of :mod:`ocp.implicit` (the Bouc-Wen and Spencer states
+integrated with an implicit step of :mod:`ocp.integrators.implicit` (the Bouc-Wen and Spencer states
 are stiff), chosen per model unless told otherwise (:attr:`Damper.preferred_integrator
 <models.dampers.Damper.preferred_integrator>`): Rodas4 for Spencer (6–7× faster than
 Radau IIA at dt = 2e-5 s, force within 2e-7/6e-7 of scipy at 0/2.25 V), Radau IIA for
@@ -20,8 +20,8 @@ import numpy as np
 from models._validation import check_finite, check_positive
 from models.dampers.spencer import Spencer, command_voltage, filtered_voltage_for_force
 from ocp.codegen import build_cached, generated_source
-from ocp.discretize import get_integrator
-from ocp.implicit import IMPLICIT_METHODS
+from ocp.integrators import get_integrator
+from ocp.integrators.implicit import IMPLICIT_METHODS
 
 __all__ = ["HysteresisLoop", "hysteresis_loop", "ForceTracking", "track_force"]
 

@@ -17,7 +17,7 @@ from controllers.passive import Passive
 from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import QuarterCar, QuarterCarSeat
 from ocp.plots import save
-from ocp.simulate import simulate
+from ocp.sim.simulate import simulate
 
 __all__ = ["THESIS", "CHOICES", "ROADS", "Reproduction", "reproduce"]
 

@@ -31,7 +31,7 @@ class SimulationResult:
         What each actuator was told over the sample: the damping coefficient of an ideal
         actuator [N·s/m], the voltage of an MR damper [V] (``command_names``).
     metrics : dict of str -> float
-        See :mod:`ocp.metrics`.
+        See :mod:`ocp.sim.metrics`.
     info : dict
         vehicle, controller, road, dt, integrator, substeps, actuators, mode, backend,
         cache_hit, build_seconds, run_seconds, fallbacks (samples that used a fallback law).

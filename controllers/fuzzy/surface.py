@@ -2,7 +2,7 @@
 
 Inputs are the body position ``x_s`` [m] and velocity ``v_s`` [m/s], each normalised to
 ``[−1, 1]`` and described by seven Gaussian sets NB … PB; 49 rules (Table 6.1, see
-:mod:`controllers._fuzzy_rules`) give a force label; the output on ``[−1, 1]`` times a
+:mod:`controllers.fuzzy.rules`) give a force label; the output on ``[−1, 1]`` times a
 maximum force is the demanded damper force. Two encodings of the same rule base:
 
 * :func:`exact_mamdani` — the textbook Mamdani controller in numpy: ``min`` for AND,
@@ -17,7 +17,7 @@ maximum force is the demanded damper force. Two encodings of the same rule base:
       y = Σ_r μ_{A_r}(xn) μ_{B_r}(vn) c_r / Σ_r μ_{A_r}(xn) μ_{B_r}(vn),
 
   a differentiable (C^∞) surface, so its parameters can be tuned by gradient
-  (:mod:`ocp.fuzzy_tuning`). With the default settings it deviates from the exact
+  (:mod:`ocp.optimize.tuning`). With the default settings it deviates from the exact
   Mamdani surface by at most 0.233 and by 0.076 RMS over ``[−1, 1]²`` (201×201 grid);
   both are odd, ``y(−xn, −vn) = −y(xn, vn)``. The smooth surface is the steeper one
   near the PB/NB plateaus: the largest deviation is at ``(xn, vn) ≈ ±(0.88, 0.55)``,
@@ -58,7 +58,7 @@ from dataclasses import dataclass, field, fields, replace
 import casadi as ca
 import numpy as np
 
-from controllers._fuzzy_rules import LABELS, RULES
+from controllers.fuzzy.rules import LABELS, RULES
 from controllers.base import ControlLaw, Controller
 from models._validation import check_finite, check_positive
 
@@ -175,7 +175,7 @@ class FuzzySettings:
 
         Parameters
         ----------
-        result : ocp.result.SimulationResult
+        result : ocp.sim.result.SimulationResult
             A run of the same vehicle on the same road (any controller); its maxima of
             ``|x_s|``, ``|v_s|`` (and ``|x_p|``, ``|v_p|`` on the seat model) become the
             scales. The thesis takes them from the very run being controlled, which no

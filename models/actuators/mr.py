@@ -1,8 +1,8 @@
 """An MR damper as the car's semi-active actuator (thesis §3, DESIGN.md §4).
 
-Unlike the ideal actuator (:mod:`models.actuator`), whose force is held over a sample,
+Unlike the ideal actuator (:mod:`models.actuators.ideal`), whose force is held over a sample,
 the MR damper's force follows its internal states, which evolve with the car: the
-closed loop (:mod:`ocp.closed_loop`) integrates the car and the damper states together.
+closed loop (:mod:`ocp.sim.assembly`) integrates the car and the damper states together.
 Per sample:
 
 1. the controller demands a car force ``u*`` (N, on the body, ``u·v_rel ≤ 0`` when
@@ -43,7 +43,7 @@ from functools import cached_property
 
 
 from models._validation import check_nonnegative, check_positive
-from models.actuator import SemiActiveActuator
+from models.actuators.ideal import SemiActiveActuator
 from models.dampers.base import Damper
 
 __all__ = ["MRDamperActuator"]

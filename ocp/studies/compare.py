@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from tqdm import tqdm
 
-from ocp.bound import gain_fraction
-from ocp.simulate import simulate
+from ocp.optimize.bound import gain_fraction
+from ocp.sim.simulate import simulate
 
 __all__ = ["compare", "comparison_table", "metric_value", "TABLE_METRICS"]
 
@@ -37,9 +37,9 @@ def metric_value(result, key: str) -> float:
 def comparison_table(results: list, baseline: int = 0, bound=None) -> str:
     """A plain-text table: each metric and its ratio to ``results[baseline]``.
 
-    With ``bound`` (an :class:`ocp.bound.BoundResult` on the same road) the bound is a
+    With ``bound`` (an :class:`ocp.optimize.bound.BoundResult` on the same road) the bound is a
     row too, and two columns give each run's gain as a fraction of the bound's
-    (:func:`ocp.bound.gain_fraction`): in ride cost and in RMS comfort acceleration.
+    (:func:`ocp.optimize.bound.gain_fraction`): in ride cost and in RMS comfort acceleration.
     """
     base = results[baseline]
     runs = results + ([bound.result] if bound is not None else [])
