@@ -1,10 +1,12 @@
-"""Parameter checks shared by every model dataclass (private)."""
+"""Argument checks: the one home of every sign, finiteness, integer and choice check
+(models, controllers and ``ocp`` import them from here)."""
 from __future__ import annotations
 
 import math
 from dataclasses import fields
 
-__all__ = ["check_finite", "check_positive", "check_nonnegative", "check_fields"]
+__all__ = ["check_finite", "check_positive", "check_nonnegative", "check_positive_int",
+           "check_choice", "check_bool", "check_fields"]
 
 
 def check_finite(name: str, value: float) -> float:
@@ -31,6 +33,36 @@ def check_nonnegative(name: str, value: float) -> float:
     value = check_finite(name, value)
     if value < 0.0:
         raise ValueError(f"{name} must be non-negative, got {value}")
+    return value
+
+
+def check_positive_int(name: str, value) -> int:
+    """Return ``value`` as int if it is an integer >= 1 (not a bool), else raise ``ValueError``.
+
+    A float with an integral value (``1e3``) is accepted; ``2.5`` or ``nan`` is not.
+    """
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    try:
+        as_float = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive integer, got {value!r}") from None
+    if not math.isfinite(as_float) or as_float != int(as_float) or as_float < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(as_float)
+
+
+def check_choice(name: str, value, choices) -> object:
+    """Return ``value`` if it is one of ``choices``, else raise ``ValueError`` naming them."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
+    return value
+
+
+def check_bool(name: str, value) -> bool:
+    """Return ``value`` if it is ``True`` or ``False``, else raise ``ValueError``."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
     return value
 
 
