@@ -25,14 +25,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 from scipy.linalg import solve_continuous_are
-from scipy.signal import cont2discrete
 
 from controllers.base import ControlLaw, Controller
-from controllers.ride_cost import RideCost
-from models._validation import check_nonnegative
-from models.comfort import wk_filter
+from controllers.ride_cost import WEIGHTINGS, RideCost, wk_augmented
+from models._validation import check_choice, check_nonnegative
 
-__all__ = ["lqr_gain", "LQR", "OutputLQR", "THESIS_WEIGHTS", "road_equilibrium"]
+__all__ = ["lqr_gain", "LQR", "OutputLQR", "THESIS_WEIGHTS"]
 
 #: thesis eqs. (6.7)–(6.8): state weights (diagonal) and force weights, by state count
 THESIS_WEIGHTS = {
@@ -63,15 +61,9 @@ def _feedback_law(name: str, vehicle, K: np.ndarray) -> ControlLaw:
     return ControlLaw.stateless(name, vehicle, lambda x, w: -ca.mtimes(ca.DM(K), x))
 
 
-def road_equilibrium(vehicle) -> np.ndarray:
-    """``e = −A⁻¹L``: the state at rest on a road raised by 1 m (``x = e·w``)."""
-    lin = vehicle.linear
-    return np.linalg.solve(lin.A, -lin.L[:, 0])
-
-
 def _relative(vehicle, x, w):
     """Deviation ``x − e·w`` from the static equilibrium on the road's current height."""
-    return x - ca.DM(road_equilibrium(vehicle)) * w[0]
+    return x - ca.DM(vehicle.road_equilibrium) * w[0]
 
 
 @dataclass(frozen=True)
@@ -152,8 +144,7 @@ class OutputLQR(Controller):
     def __post_init__(self):
         if not isinstance(self.cost, RideCost):
             raise ValueError(f"cost must be a RideCost, got {self.cost!r}")
-        if self.weighting not in ("none", "Wk"):
-            raise ValueError(f"weighting must be 'none' or 'Wk', got {self.weighting!r}")
+        check_choice("weighting", self.weighting, WEIGHTINGS)
 
     @property
     def label(self) -> str:
@@ -162,21 +153,14 @@ class OutputLQR(Controller):
     def design(self, vehicle):
         """Augmented model and gain: ``(A, B, K)``; ``A`` includes the Wk states if used."""
         lin = vehicle.linear
-        Cz, Dz, _ = self.cost.outputs(vehicle)
-        nx, nu = vehicle.nx, vehicle.nu
+        Cz, Dz, Ez = self.cost.outputs(vehicle)
         A, B = lin.A, lin.B
         if self.weighting == "Wk":
-            wk = wk_filter()
-            nf = wk.A.shape[0]
-            # ẋ_f = A_f x_f + B_f a,  a = C_a x + D_a u,  a_w = C_f x_f + D_f a
-            A = np.block([[lin.A, np.zeros((nx, nf))], [wk.B @ Cz[:1], wk.A]])
-            B = np.vstack([lin.B, wk.B @ Dz[:1]])
-            Cz = np.vstack([np.hstack([wk.D[0, 0] * Cz[0], wk.C[0]]),
-                            np.hstack([Cz[1:], np.zeros((2, nf))])])
-            Dz = np.vstack([wk.D[0, 0] * Dz[:1], Dz[1:]])
+            aug = wk_augmented(lin.A, lin.B, (lin.L,), Cz, Dz, Ez)
+            A, B, Cz, Dz = aug.transition, aug.force_input, aug.Cz, aug.Dz
         W = self.cost.W
         Q, N = Cz.T @ W @ Cz, Cz.T @ W @ Dz
-        R = Dz.T @ W @ Dz + self.cost.R(nu)
+        R = Dz.T @ W @ Dz + self.cost.R(vehicle.nu)
         return A, B, lqr_gain(A, B, Q, R, N)[0]
 
     def law(self, vehicle, dt: float, actuators: tuple) -> ControlLaw:
@@ -185,10 +169,11 @@ class OutputLQR(Controller):
             return ControlLaw.stateless(
                 "lqr_output_law", vehicle,
                 lambda x, w: -ca.mtimes(ca.DM(K), _relative(vehicle, x, w)))
-        Cz, Dz, _ = self.cost.outputs(vehicle)
-        wk = wk_filter()
-        ad, bd, *_ = cont2discrete((wk.A, wk.B, wk.C, wk.D), dt, method="zoh")
-        nx, nf = vehicle.nx, wk.A.shape[0]
+        Cz, Dz, Ez = self.cost.outputs(vehicle)
+        lin = vehicle.linear
+        aug = wk_augmented(lin.A, lin.B, (lin.L,), Cz, Dz, Ez, dt)  # the sampled filter
+        ad, bd = aug.filter_A, aug.filter_B
+        nx, nf = vehicle.nx, ad.shape[0]
         x, w, c = ca.SX.sym("x", nx), ca.SX.sym("w", 1), ca.SX.sym("c", nf)
         u = -ca.mtimes(ca.DM(K[:, :nx]), _relative(vehicle, x, w)) - ca.mtimes(ca.DM(K[:, nx:]), c)
         v = vehicle.damper_velocity(x)

@@ -40,12 +40,10 @@ import numpy as np
 import osqp
 from scipy import sparse
 from scipy.linalg import solve_discrete_are
-from scipy.signal import cont2discrete
 
 from controllers.base import NumericController
-from controllers.lqr import road_equilibrium
-from controllers.ride_cost import RideCost
-from models.comfort import wk_filter
+from controllers.ride_cost import WEIGHTINGS, RideCost, wk_augmented
+from models._validation import check_choice
 
 __all__ = ["MPCSettings", "MPC", "condensed_prediction"]
 
@@ -93,8 +91,7 @@ class MPCSettings:
             raise ValueError(f"cost must be a RideCost, got {self.cost!r}")
         if not (np.isfinite(self.eps) and 0 < self.eps < 1):
             raise ValueError(f"eps must lie in (0, 1), got {self.eps!r}")
-        if self.weighting not in ("none", "Wk"):
-            raise ValueError(f"weighting must be 'none' or 'Wk', got {self.weighting!r}")
+        check_choice("weighting", self.weighting, WEIGHTINGS)
 
 
 def condensed_prediction(phi, bd, l0, l1, n: int):
@@ -148,26 +145,18 @@ class MPC(NumericController):
         lin = vehicle.linear
         phi, bd, l0, l1 = lin.discretize(dt)
         Cz, Dz, Ez = self.settings.cost.outputs(vehicle)
-        e = road_equilibrium(vehicle)
+        e = vehicle.road_equilibrium
         Cv = vehicle.damper_velocity_matrix()
         self._wk = None
         if self.settings.weighting == "Wk":
-            wk = wk_filter()
-            afd, bfd, *_ = cont2discrete((wk.A, wk.B, wk.C, wk.D), dt, method="zoh")
-            nf, nx = wk.A.shape[0], vehicle.nx
-            # x_f,k+1 = Afd x_f,k + Bfd a_k,  a_k = Ca x_k + Da u_k + Ea w_k (held)
-            ca_, da, ea = Cz[:1], Dz[:1], Ez[:1]
-            phi = np.block([[phi, np.zeros((nx, nf))], [bfd @ ca_, afd]])
-            bd = np.vstack([bd, bfd @ da])
-            l0 = np.vstack([l0, bfd @ ea])
-            l1 = np.vstack([l1, np.zeros((nf, 1))])
-            dw = wk.D[0, 0]  # a_w = Cf x_f + Df a
-            Cz = np.vstack([np.hstack([dw * ca_[0], wk.C[0]]), np.hstack([Cz[1:], np.zeros((2, nf))])])
-            Dz = np.vstack([dw * da, Dz[1:]])
-            Ez = np.vstack([dw * ea, Ez[1:]])
+            aug = wk_augmented(phi, bd, (l0, l1), Cz, Dz, Ez, dt)
+            nf = aug.filter_A.shape[0]
+            # the filter run on the delivered force's acceleration a_k = Ca x + Da u + Ea w
+            self._wk = (aug.filter_A, aug.filter_B, Cz[0], Dz[0], Ez[0, 0])
+            phi, bd, (l0, l1) = aug.transition, aug.force_input, aug.road_inputs
+            Cz, Dz, Ez = aug.Cz, aug.Dz, aug.Ez
             e = np.concatenate([e, np.zeros(nf)])
             Cv = np.hstack([Cv, np.zeros((vehicle.nu, nf))])
-            self._wk = (afd, bfd, ca_[0], da[0], ea[0, 0])
         return phi, bd, l0, l1, Cz, Dz, Ez, e, Cv
 
     def start(self, vehicle, dt: float, actuators: tuple, road_samples: np.ndarray) -> None:

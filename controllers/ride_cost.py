@@ -10,16 +10,24 @@ All three outputs are linear in the state, force and road: ``z = Cz x + Dz u + E
 The acceleration depends on ``u`` (``D_a ≠ 0``), hence the cross term. Default weights
 follow Bryson's rule with reference values 1 m/s², 5 mm of tyre deflection (counted
 ×0.5), 5 cm of travel and 2 kN of force: our choice, not the thesis'.
+
+:func:`wk_augmented` weights the ISO 2631-1 Wk-filtered acceleration instead (DESIGN.md
+§6): the filter's states join the plant's, so LQR and MPC optimise weighted comfort.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import cont2discrete
 
 from models._validation import check_nonnegative, check_positive
+from models.comfort import wk_filter
 
-__all__ = ["RideCost"]
+__all__ = ["RideCost", "WEIGHTINGS", "WkAugmented", "wk_augmented"]
+
+#: choices of the acceleration weighting of the output LQR and the MPC
+WEIGHTINGS = ("none", "Wk")
 
 
 @dataclass(frozen=True)
@@ -67,3 +75,66 @@ class RideCost:
         """``zᵀWz + w_force|u|²`` for outputs ``z`` (3,) and forces ``u`` (works on CasADi too)."""
         return (self.w_acc * z[0] ** 2 + self.w_tire * z[1] ** 2 + self.w_travel * z[2] ** 2
                 + self.w_force * sum(u[i] ** 2 for i in range(u.shape[0])))
+
+
+@dataclass(frozen=True)
+class WkAugmented:
+    """The plant with the ISO 2631-1 Wk filter on its comfort acceleration.
+
+    State ``[x; x_f]``; the ride-cost outputs ``z`` with the Wk-weighted acceleration
+    ``a_w = C_f x_f + D_f a`` in place of ``a``. ``filter_A``, ``filter_B`` advance the
+    filter (``ẋ_f = A_f x_f + B_f a``, or sampled: ``x_f,k+1 = A_fd x_f,k + B_fd a_k``).
+    """
+
+    transition: np.ndarray
+    force_input: np.ndarray
+    road_inputs: tuple
+    Cz: np.ndarray
+    Dz: np.ndarray
+    Ez: np.ndarray
+    filter_A: np.ndarray
+    filter_B: np.ndarray
+
+
+def wk_augmented(transition, force_input, road_inputs, Cz, Dz, Ez, dt=None) -> WkAugmented:
+    """Augment a model with the Wk filter of its comfort acceleration ``a`` (row 0 of ``z``).
+
+    Continuous (``dt`` None: ``transition = A``, ``force_input = B``, ``road_inputs =
+    (L,)``)::
+
+        ẋ_f = A_f x_f + B_f a,   a = C_a x + D_a u + E_a w,   a_w = C_f x_f + D_f a
+
+    or sampled with ``a`` held over the sample (``dt`` [s]: ``transition = Φ``,
+    ``force_input = Bd``, ``road_inputs = (L0, L1)``; the filter is discretised by zoh and
+    the acceleration enters through the road at the sample's start, ``L0``)::
+
+        x_f,k+1 = A_fd x_f,k + B_fd a_k
+
+    Parameters
+    ----------
+    transition, force_input : ndarray
+        ``(nx, nx)`` and ``(nx, nu)``.
+    road_inputs : sequence of ndarray
+        ``(nx, 1)`` each; the first carries the acceleration's road term.
+    Cz, Dz, Ez : ndarray
+        The ride cost's outputs (:meth:`RideCost.outputs`).
+    dt : float, optional
+        Sample time [s] of a sampled model.
+    """
+    wk = wk_filter()
+    if dt is None:
+        filter_A, filter_B = wk.A, wk.B
+    else:
+        filter_A, filter_B, *_ = cont2discrete((wk.A, wk.B, wk.C, wk.D), dt, method="zoh")
+    nx, nf = transition.shape[0], filter_A.shape[0]
+    ca_, da, ea = Cz[:1], Dz[:1], Ez[:1]
+    T = np.block([[transition, np.zeros((nx, nf))], [filter_B @ ca_, filter_A]])
+    F = np.vstack([force_input, filter_B @ da])
+    first, *rest = road_inputs
+    roads = (np.vstack([first, filter_B @ ea]),) + tuple(
+        np.vstack([r, np.zeros((nf, r.shape[1]))]) for r in rest)
+    dw = wk.D[0, 0]
+    Cz_a = np.vstack([np.hstack([dw * ca_[0], wk.C[0]]), np.hstack([Cz[1:], np.zeros((2, nf))])])
+    return WkAugmented(transition=T, force_input=F, road_inputs=roads, Cz=Cz_a,
+                       Dz=np.vstack([dw * da, Dz[1:]]), Ez=np.vstack([dw * ea, Ez[1:]]),
+                       filter_A=filter_A, filter_B=filter_B)

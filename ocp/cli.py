@@ -8,18 +8,17 @@ import argparse
 import json
 import sys
 
-from ocp.optimize.bound import clairvoyant_bound
-from ocp.studies.compare import compare, comparison_table
-from ocp.integrators import integrator_names
 from ocp.factory import (CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES, make_controller,
                          make_road, make_vehicle, parse_overrides)
-from ocp.integrators.implicit import IMPLICIT_METHODS
-from ocp.sim.damper import hysteresis_loop
+from ocp.integrators import IMPLICIT_METHODS, integrator_names
+from ocp.optimize.bound import clairvoyant_bound
 from ocp.optimize.identify import MODELS as IDENTIFIABLE
 from ocp.optimize.identify import identify_csv
-from ocp.plots import plot_comparison, plot_hysteresis, plot_result
-from ocp.studies.reproduce import reproduce
+from ocp.plots import plot_comparison, plot_hysteresis, plot_reproduction, plot_result
+from ocp.sim.damper import hysteresis_loop
 from ocp.sim.simulate import simulate
+from ocp.studies.compare import compare, comparison_table
+from ocp.studies.reproduce import reproduce
 
 __all__ = ["main"]
 
@@ -239,7 +238,7 @@ def _reproduce(args) -> None:
     rep = reproduce(duration=args.duration, dt=args.dt, progress=not args.json,
                     cache_dir=args.cache_dir)
     if args.plot:
-        rep.figure(args.plot)
+        plot_reproduction(rep, args.plot)
     if args.json:
         print(json.dumps(rep.to_dict(), indent=2))
         return

@@ -9,9 +9,11 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
-from ocp.studies.compare import TABLE_METRICS, metric_value
+from ocp.studies.compare import TABLE_METRICS
+from ocp.studies.thesis import ROAD_TITLES, ROADS
 
-__all__ = ["plot_result", "plot_comparison", "plot_ratios", "plot_hysteresis", "save"]
+__all__ = ["plot_result", "plot_comparison", "plot_ratios", "plot_hysteresis",
+           "plot_reproduction", "save"]
 
 _PANELS = (("comfort", "acceleration [m/s²]"), ("tire_deflection", "tyre deflection [m]"),
            ("suspension_travel", "suspension travel [m]"), ("force", "damper force [N]"))
@@ -24,7 +26,7 @@ def save(fig: Figure, path) -> None:
 
 def _series(result, key: str) -> np.ndarray:
     if key == "comfort":
-        return result.outputs.get("seat_acc", result.outputs["body_acc"])
+        return result.comfort_acc
     if key == "force":
         return result.u[:, 0]
     return result.outputs[key]
@@ -41,7 +43,7 @@ def plot_ratios(results: list, ax, baseline: int = 0) -> None:
     keys = [k for k, _ in TABLE_METRICS]
     width = 0.8 / len(results)
     for i, (r, colour) in enumerate(zip(results, _colours(len(results)))):
-        ratios = [metric_value(r, k) / metric_value(base, k) for k in keys]
+        ratios = [r.metric(k) / base.metric(k) for k in keys]
         ax.barh(np.arange(len(keys)) + i * width, ratios, height=width, color=colour,
                 label=r.info["controller"])
     ax.axvline(1.0, color="0.3", lw=0.8)
@@ -56,7 +58,7 @@ def _shown(results: list, most: int) -> list:
     """The first run, the last (the bound, in a comparison) and the most comfortable."""
     if len(results) <= most:
         return results
-    middle = sorted(results[1:-1], key=lambda r: metric_value(r, "rms_comfort_acc"))
+    middle = sorted(results[1:-1], key=lambda r: r.metric("rms_comfort_acc"))
     return [results[0]] + middle[:most - 2] + [results[-1]]
 
 
@@ -136,6 +138,32 @@ def plot_hysteresis(loops: list, path=None, fig: Figure | None = None) -> Figure
     info = loops[0].info
     fig.suptitle(f"{info['damper']} damper, {info['frequency']:g} Hz, "
                  f"{info['amplitude'] * 1e3:g} mm stroke")
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def plot_reproduction(rep, path=None, fig: Figure | None = None) -> Figure:
+    """The thesis reproduction (:class:`ocp.studies.reproduce.Reproduction`): body (quarter
+    car) and seat (seat model) displacement on the four roads, as thesis Figs. 6.16–6.23."""
+    fig = fig or Figure(figsize=(16, 7), layout="constrained")
+    axes = fig.subplots(2, len(ROADS), sharex="col")
+    for row, (vehicle, state, title) in enumerate((
+            ("quarter_car", 0, "body displacement x_s [m]"),
+            ("quarter_car_seat", 0, "seat displacement x_p [m]"))):
+        for col, road in enumerate(ROADS):
+            ax = axes[row, col]
+            for ctrl in ("passive", "lqr", "fuzzy"):
+                r = rep.results[(vehicle, road, ctrl)]
+                ax.plot(r.t, r.x[:, state], lw=0.9, label=r.info["controller"])
+            ax.plot(r.t, r.road, color="0.6", lw=0.7, ls="--", label="road")
+            ax.set_title(f"{ROAD_TITLES[road]} — {vehicle.replace('_', ' ')}", fontsize=9)
+            ax.grid(alpha=0.3)
+            if col == 0:
+                ax.set_ylabel(title)
+    axes[0, 0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
     if path is not None:
         save(fig, path)
     return fig

@@ -15,14 +15,14 @@ Per sample:
 **Force scale** ``s``: the published parameter sets describe ~1.5–2 kN laboratory
 dampers. Scaling the force by ``s`` is exact for Spencer's model: multiplying αa, αb,
 c0a, c0b, c1a, c1b, k0 and k1 by ``s`` leaves ``ẏ`` and ``ż`` unchanged and scales ``F``
-by ``s`` (Bouc-Wen and Bingham alike; tested). The factory's car scale
-(:data:`ocp.factory.CAR_FORCE_SCALES`) makes the damper's peak force on the validation
-stroke (2.5 Hz, 1.5 cm, top voltage) equal to what the ideal actuator's ``b_max``
-delivers at that stroke's peak velocity.
+by ``s`` (Bouc-Wen and Bingham alike; tested). The car scale
+(:func:`models.actuators.car_scale.car_force_scale`) makes the damper's peak force on the
+validation stroke (2.5 Hz, 1.5 cm, top voltage) equal to what the ideal actuator's
+``b_max`` delivers at that stroke's peak velocity.
 
 **The whole suspension damper.** The MR damper's off-state (0 V) force is the car's
-passive damping; :func:`ocp.factory.make_vehicle` therefore sets the car's parallel
-``bs`` to 0 with an MR damper (unless told otherwise), which would otherwise count the
+passive damping, so the car's parallel ``bs`` is 0 with an MR damper unless set
+(:func:`models.actuators.car_scale.car_parameter_defaults`); keeping it would count the
 off-state damping twice.
 
 **Static preload** ``F_rest = F(0, 0, z_rest, 0)`` (the accumulator: −k1·x0 for Spencer,
@@ -40,7 +40,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-
 
 from models._validation import check_nonnegative, check_positive
 from models.actuators.ideal import SemiActiveActuator

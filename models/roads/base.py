@@ -1,4 +1,5 @@
-"""Abstract road profile and the parameter checks shared by the concrete roads.
+"""Abstract road profile, its sampling on a simulation grid, and the field checks of
+the concrete roads.
 
 A road is a frozen dataclass of SI parameters that maps sample times t [s] to the
 road displacement x_r [m] under the tyre.
@@ -7,10 +8,12 @@ road displacement x_r [m] under the tyre.
 from __future__ import annotations
 
 import abc
-import math
+from functools import lru_cache
 from typing import ClassVar
 
 import numpy as np
+
+from models._validation import check_finite, check_nonnegative, check_positive
 
 
 class Road(abc.ABC):
@@ -41,6 +44,19 @@ class Road(abc.ABC):
             raise ValueError("Road sample times t must all be finite.")
         return self._displacement(t)
 
+    def samples(self, dt: float, n: int) -> np.ndarray:
+        """The road on a simulation grid: ``x_r(k·dt)`` for ``k = 0 … n`` [m], read-only.
+
+        Every run samples its road here (the simulator, the bound, the tuning). A frozen
+        (hashable) road's samples are cached, since comparing controllers samples the
+        same road again and again.
+        """
+        try:
+            hash(self)
+        except TypeError:
+            return _grid_samples(self, dt, n)
+        return _grid_samples_cached(self, dt, n)
+
     @abc.abstractmethod
     def _displacement(self, t: np.ndarray) -> np.ndarray:
         """x_r [m] at the finite float times `t` [s], same shape."""
@@ -57,29 +73,21 @@ class Road(abc.ABC):
         """One-line human description of the road with its numbers."""
 
 
-def _check_finite(road: Road, *names: str) -> None:
-    """Raise ValueError unless every named field of `road` is a finite number."""
-    for name in names:
-        value = getattr(road, name)
-        if not math.isfinite(value):
-            raise ValueError(f"{type(road).__name__}.{name} must be finite, got {value!r}.")
+def _grid_samples(road: Road, dt: float, n: int) -> np.ndarray:
+    w = np.asarray(road.sample(np.arange(n + 1) * dt), dtype=float)
+    if w.shape != (n + 1,):
+        raise ValueError(f"road.sample returned shape {w.shape}, expected ({n + 1},)")
+    w.flags.writeable = False
+    return w
 
 
-def _check_positive(road: Road, *names: str) -> None:
-    """Raise ValueError unless every named field of `road` is finite and > 0."""
-    _check_finite(road, *names)
-    for name in names:
-        value = getattr(road, name)
-        if value <= 0:
-            raise ValueError(f"{type(road).__name__}.{name} must be positive, got {value!r}.")
+_grid_samples_cached = lru_cache(maxsize=64)(_grid_samples)
 
 
-def _check_nonnegative(road: Road, *names: str) -> None:
-    """Raise ValueError unless every named field of `road` is finite and >= 0."""
-    _check_finite(road, *names)
-    for name in names:
-        value = getattr(road, name)
-        if value < 0:
-            raise ValueError(
-                f"{type(road).__name__}.{name} must be non-negative, got {value!r}."
-            )
+def check_road_fields(road: Road, *, finite=(), positive=(), nonnegative=()) -> None:
+    """Raise ``ValueError`` unless the named fields of ``road`` are finite / > 0 / >= 0
+    (the message names the road class and the field)."""
+    for names, check in ((finite, check_finite), (positive, check_positive),
+                         (nonnegative, check_nonnegative)):
+        for name in names:
+            check(f"{type(road).__name__}.{name}", getattr(road, name))

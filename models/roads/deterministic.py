@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from models.roads.base import Road, _check_finite, _check_nonnegative, _check_positive
+from models.roads.base import Road, check_road_fields
 
 
 @dataclass(frozen=True)
@@ -28,9 +28,8 @@ class StepRoad(Road):
     kind: ClassVar[str] = "step"
 
     def __post_init__(self) -> None:
-        _check_finite(self, "height")
-        _check_nonnegative(self, "start")
-        _check_positive(self, "time_constant")
+        check_road_fields(self, finite=("height",), nonnegative=("start",),
+                          positive=("time_constant",))
 
     def _displacement(self, t: np.ndarray) -> np.ndarray:
         elapsed = np.maximum(t - self.start, 0.0)  # 0 before the step gives x_r = 0
@@ -62,9 +61,8 @@ class SineRoad(Road):
     kind: ClassVar[str] = "sine"
 
     def __post_init__(self) -> None:
-        _check_finite(self, "amplitude")
-        _check_positive(self, "frequency")
-        _check_nonnegative(self, "start")
+        # a negative amplitude only mirrors the road: refused as a sign slip
+        check_road_fields(self, nonnegative=("amplitude", "start"), positive=("frequency",))
 
     def _displacement(self, t: np.ndarray) -> np.ndarray:
         elapsed = np.maximum(t - self.start, 0.0)  # sin(0) = 0 before the start
@@ -97,9 +95,8 @@ class BumpRoad(Road):
     kind: ClassVar[str] = "bump"
 
     def __post_init__(self) -> None:
-        _check_finite(self, "height")
-        _check_positive(self, "length", "speed")
-        _check_nonnegative(self, "start")
+        check_road_fields(self, finite=("height",), positive=("length", "speed"),
+                          nonnegative=("start",))
 
     def _displacement(self, t: np.ndarray) -> np.ndarray:
         # Clipping s to [0, l] gives 1 - cos(0) = 1 - cos(2 pi) = 0 outside the bump.

@@ -17,7 +17,7 @@ from typing import ClassVar
 import numpy as np
 from scipy.signal import lfilter
 
-from models.roads.base import Road, _check_positive
+from models.roads.base import Road, check_road_fields
 
 N0 = 0.1  # reference spatial frequency n0 [cycle/m]
 N_MIN = 0.011  # lower end of the ISO 8608 band [cycle/m]
@@ -182,7 +182,7 @@ class ISO8608Road(Road):
             raise ValueError(
                 f"ISO8608Road.values must be 'iso' or 'thesis', got {self.values!r}."
             )
-        _check_positive(self, "speed", "n_min", "n_max")
+        check_road_fields(self, positive=("speed", "n_min", "n_max"))
         if self.n_max <= self.n_min:
             raise ValueError(
                 f"ISO8608Road.n_max ({self.n_max!r}) must exceed n_min ({self.n_min!r})."

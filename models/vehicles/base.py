@@ -232,6 +232,19 @@ class Vehicle(ABC):
         return LinearModel(*mats, state_names=self.state_names, input_names=self.input_names,
                            output_names=tuple(self.output_labels))
 
+    @cached_property
+    def road_equilibrium(self) -> np.ndarray:
+        """``e = −A⁻¹L``: the state at rest on a road raised by 1 m, so that the static
+        equilibrium on a road at height ``w`` is ``x = e·w`` (of the linearisation)."""
+        lin = self.linear
+        e = np.linalg.solve(lin.A, -lin.L[:, 0])
+        e.flags.writeable = False
+        return e
+
+    def equilibrium(self, w: float) -> np.ndarray:
+        """Static equilibrium [SI state] on a road at height ``w`` [m]: ``A x + L w = 0``."""
+        return self.road_equilibrium * float(w)
+
     @property
     def output_labels(self) -> list:
         """Output names with units, e.g. ``'body_acc [m/s^2]'``."""

@@ -1,9 +1,12 @@
-"""Running a CasADi IPOPT solver and reading its outcome (private)."""
+"""Running a CasADi IPOPT solver, reading its outcome, and showing its progress (private)."""
 from __future__ import annotations
 
 import time
 
-__all__ = ["ACCEPTED", "solve"]
+import casadi as ca
+from tqdm import tqdm
+
+__all__ = ["ACCEPTED", "solve", "IterationProgress"]
 
 #: IPOPT return statuses accepted as a solution
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -17,3 +20,60 @@ def solve(solver, **arguments):
     stats = solver.stats()
     return (solution, str(stats.get("return_status", "unknown")),
             int(stats.get("iter_count", -1)), seconds)
+
+
+class _Iterations(ca.Callback):
+    """IPOPT's ``iteration_callback``: advances a progress bar once per iteration."""
+
+    def __init__(self, nx: int, ng: int, bar):
+        ca.Callback.__init__(self)
+        self._nx, self._ng, self._bar = nx, ng, bar
+        self.construct("ipopt_iterations", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self._nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self._ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        self._bar.update(1)
+        scaled = float(arg[ca.nlpsol_out().index("f")])  # the objective over the passive run's
+        self._bar.set_postfix_str(f"J/J_passive {scaled:.4g}")
+        return [0]
+
+
+class IterationProgress:
+    """A progress bar over IPOPT's iterations, shown on a terminal when ``enabled``.
+
+    ``callback`` is the ``iteration_callback`` to give the solver (``None`` when disabled);
+    use the object as a context manager around the solve to close the bar.
+    """
+
+    def __init__(self, nx: int, ng: int, max_iter: int, label: str, enabled: bool):
+        self._bar = tqdm(total=int(max_iter), desc=label, unit="it", leave=False,
+                         disable=None if enabled else True)
+        self.callback = _Iterations(nx, ng, self._bar) if not self._bar.disable else None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._bar.close()
+        return False

@@ -162,16 +162,6 @@ def tuning_objective_function(vehicle, actuators, initial: FuzzySettings, dt: fl
     return f
 
 
-def _road_samples(road, n: int, dt: float) -> np.ndarray:
-    w = np.asarray(road.sample(np.arange(n + 1) * dt), dtype=float)
-    return np.vstack([w[:-1], w[1:]])
-
-
-def _equilibrium(vehicle, w0: float) -> np.ndarray:
-    lin = vehicle.linear  # static equilibrium on the road height, as ocp.sim.simulate starts
-    return np.linalg.solve(lin.A, -lin.L[:, 0] * w0)
-
-
 def _metrics(run) -> dict:
     return {k: run.metrics[k] for k in ("rms_body_acc", "rms_tire_deflection")}
 
@@ -232,8 +222,9 @@ def tune_fuzzy(initial: FuzzySettings | None = None, *, vehicle=None, actuators=
 
     passive = _metrics(simulate(road, vehicle, Passive(), **sim_opts))
     ref = np.array([passive["rms_body_acc"] ** 2, passive["rms_tire_deflection"] ** 2])
-    W = _road_samples(road, n, dt)
-    x0 = _equilibrium(vehicle, W[0, 0])
+    w = road.samples(dt, n)
+    W = np.vstack([w[:-1], w[1:]])
+    x0 = vehicle.equilibrium(W[0, 0])
     f = build(tuning_objective_function(vehicle, actuators, initial, dt, n, tyre_weight),
               backend=backend, cache_dir=cache_dir).function
 

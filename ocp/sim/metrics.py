@@ -11,14 +11,19 @@ All are computed over the whole run from samples every ``dt`` seconds, in SI uni
 * ``rms_<force>`` — applied controllable force [N];
 * ``damper_energy`` — energy dissipated by the suspension damper(s), passive part
   included: ``Σ_i ∫ (b_i v_i² − u_i v_i) dt`` [J] (rectangle rule).
+
+:func:`ride_cost_of` is the quadratic ride cost of :class:`controllers.ride_cost.RideCost`
+summed over a run: the objective of the output LQR, the MPC and the clairvoyant bound,
+so that any run can be compared with them.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from controllers.ride_cost import RideCost
 from models.comfort import rms, vdv, wk_filter
 
-__all__ = ["compute_metrics"]
+__all__ = ["compute_metrics", "ride_cost_of"]
 
 
 def _peak(x: np.ndarray) -> float:
@@ -64,3 +69,23 @@ def compute_metrics(vehicle, outputs: dict, u: np.ndarray, dt: float) -> dict:
         energy += float(np.sum(b * v * v - u[:, i] * v) * dt)
     m["damper_energy"] = energy
     return m
+
+
+def ride_cost_of(result, cost: RideCost | None, vehicle) -> float:
+    """``Σ_k ℓ(z_k, u_k)·dt`` of a run (a :class:`~ocp.sim.result.SimulationResult`).
+
+    ``ℓ = w_acc·a² + w_tire·(x_u − x_r)² + w_travel·(x_s − x_u)² + w_force·|u|²`` with
+    ``a`` the vehicle's comfort acceleration, from the run's outputs and applied forces.
+    """
+    cost = cost if cost is not None else RideCost()
+    if not isinstance(cost, RideCost):
+        raise ValueError(f"cost must be a RideCost, got {cost!r}")
+    name = result.info.get("vehicle")
+    if (name is not None and name != vehicle.name) or result.u.shape[1] != vehicle.nu:
+        raise ValueError(f"the result is of {name or 'another vehicle'}, not {vehicle.name}")
+    o = result.outputs
+    stage = (cost.w_acc * o[vehicle.comfort_output] ** 2
+             + cost.w_tire * o["tire_deflection"] ** 2
+             + cost.w_travel * o["suspension_travel"] ** 2
+             + cost.w_force * np.sum(result.u ** 2, axis=1))
+    return float(np.sum(stage) * result.info["dt"])

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.vehicles.base import OUTPUT_UNITS
+from ocp.sim.metrics import compute_metrics
 
 __all__ = ["SimulationResult"]
 
@@ -35,6 +36,9 @@ class SimulationResult:
     info : dict
         vehicle, controller, road, dt, integrator, substeps, actuators, mode, backend,
         cache_hit, build_seconds, run_seconds, fallbacks (samples that used a fallback law).
+    comfort_output : str
+        The output that is the ride-comfort acceleration (the vehicle's
+        ``comfort_output``: the seat's on a seat model, else the body's).
     """
 
     t: np.ndarray
@@ -49,6 +53,34 @@ class SimulationResult:
     force_names: tuple
     metrics: dict
     info: dict = field(default_factory=dict)
+    comfort_output: str = "body_acc"
+
+    @classmethod
+    def of_run(cls, vehicle, actuators, *, t, x, road, y, u, u_demand, commands, dt: float,
+               info: dict) -> "SimulationResult":
+        """A result from a run's sampled arrays: the outputs ``y`` (columns ordered as
+        ``vehicle.output_names``) named, the metrics computed, the names taken from the
+        vehicle and its actuators."""
+        outputs = {name: y[:, i] for i, name in enumerate(vehicle.output_names)}
+        return cls(t=t, x=x, road=road, outputs=outputs, u=u, u_demand=u_demand,
+                   commands=commands, command_names=tuple(a.command_name for a in actuators),
+                   state_names=vehicle.state_names, force_names=vehicle.force_names,
+                   metrics=compute_metrics(vehicle, outputs, u, dt), info=info,
+                   comfort_output=vehicle.comfort_output)
+
+    @property
+    def comfort_acc(self) -> np.ndarray:
+        """The ride-comfort acceleration [m/s²] at ``t`` (seat on a seat model, else body)."""
+        return self.outputs[self.comfort_output]
+
+    def metric(self, key: str) -> float:
+        """``metrics[key]``; ``"rms_comfort_acc"`` is the RMS of :attr:`comfort_acc`."""
+        name = f"rms_{self.comfort_output}" if key == "rms_comfort_acc" else key
+        try:
+            return self.metrics[name]
+        except KeyError:
+            raise ValueError(f"unknown metric {key!r}; choose 'rms_comfort_acc' or one of "
+                             f"{', '.join(self.metrics)}") from None
 
     def to_dict(self) -> dict:
         """Metrics and run information as one flat JSON-ready dict."""

@@ -11,7 +11,6 @@ Two modes give the same trajectories for the same law:
 from __future__ import annotations
 
 import time
-from functools import lru_cache
 
 import numpy as np
 from tqdm import tqdm
@@ -25,7 +24,6 @@ from ocp.sim.assembly import (actuator_state0, closed_loop_step, has_continuous,
                              plant_function)
 from ocp.codegen import build, build_cached, generated_source
 from ocp.integrators import get_integrator
-from ocp.sim.metrics import compute_metrics
 from ocp.sim.result import SimulationResult
 from ocp.sim.stability import check_step_size
 
@@ -56,27 +54,6 @@ def _check_road_resolution(road, dt: float) -> None:
         raise ValueError(f"dt = {dt:g} s cannot represent the road ({road.describe()}): it "
                          f"contains {f_max:.3g} Hz, above the Nyquist frequency "
                          f"{0.5 / dt:.3g} Hz; use dt < {0.5 / f_max:.3g} s")
-
-
-def _road_samples(road, dt: float, n: int) -> np.ndarray:
-    """The road at ``t_k = k·dt``, ``k = 0 … n``, read-only. Cached for hashable (frozen)
-    roads, since comparing controllers samples the same road again and again."""
-    try:
-        hash(road)
-    except TypeError:
-        return _sample(road, dt, n)
-    return _sample_cached(road, dt, n)
-
-
-def _sample(road, dt: float, n: int) -> np.ndarray:
-    w = np.asarray(road.sample(np.arange(n + 1) * dt), dtype=float)
-    if w.shape != (n + 1,):
-        raise ValueError(f"road.sample returned shape {w.shape}, expected ({n + 1},)")
-    w.flags.writeable = False
-    return w
-
-
-_sample_cached = lru_cache(maxsize=64)(_sample)
 
 
 def _choose_integration(vehicle, actuators, integrator, substeps, dt):
@@ -114,12 +91,6 @@ def _check_command_input(actuators, controller) -> None:
                 f"are fitted at one current), so it runs passive: a {controller.label} "
                 f"controller cannot act on it; use the passive controller or the spencer "
                 f"damper")
-
-
-def _equilibrium(vehicle, w0: float) -> np.ndarray:
-    """Static equilibrium on a road at height ``w0``: ``A x + L w0 = 0`` (linearised)."""
-    lin = vehicle.linear
-    return np.linalg.solve(lin.A, -lin.L[:, 0] * w0)
 
 
 def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0,
@@ -192,8 +163,8 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
     if mode not in ("horizon", "stepping"):
         raise ValueError(f"mode must be 'horizon' or 'stepping', got {mode!r}")
     t_full = np.arange(n + 1) * dt
-    w = _road_samples(road, dt, n)
-    x0 = _equilibrium(vehicle, w[0]) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+    w = road.samples(dt, n)
+    x0 = vehicle.equilibrium(w[0]) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
     run = _run_horizon if mode == "horizon" else _run_stepping
@@ -201,7 +172,6 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         vehicle, actuators, controller, scheme, substeps, dt, n, w, x0,
         dict(backend=backend, cache_dir=cache_dir, compiler=compiler), progress)
 
-    outputs = {name: y[:, i] for i, name in enumerate(vehicle.output_names)}
     bad = ~np.all(np.isfinite(np.column_stack([x, y, u])), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
@@ -218,11 +188,8 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         info["backend_note"] = b.note
     if isinstance(controller, NumericController):
         info.update(controller.run_info())
-    return SimulationResult(
-        t=t_full[:-1], x=x, road=w[:-1].copy(), outputs=outputs, u=u, u_demand=ud,
-        commands=cmd, command_names=tuple(a.command_name for a in actuators),
-        state_names=vehicle.state_names, force_names=vehicle.force_names,
-        metrics=compute_metrics(vehicle, outputs, u, dt), info=info)
+    return SimulationResult.of_run(vehicle, actuators, t=t_full[:-1], x=x, road=w[:-1].copy(),
+                                   y=y, u=u, u_demand=ud, commands=cmd, dt=dt, info=info)
 
 
 def _run_horizon(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,

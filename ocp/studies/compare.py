@@ -1,12 +1,14 @@
-"""Run several controllers on one road and tabulate them against the passive car."""
+"""Run several controllers on one road and tabulate them against the passive car and the
+clairvoyant bound (the gain fraction)."""
 from __future__ import annotations
 
 from tqdm import tqdm
 
-from ocp.optimize.bound import gain_fraction
+from ocp.optimize.bound import BoundResult
+from ocp.sim.metrics import ride_cost_of
 from ocp.sim.simulate import simulate
 
-__all__ = ["compare", "comparison_table", "metric_value", "TABLE_METRICS"]
+__all__ = ["compare", "comparison_table", "gain_fraction", "TABLE_METRICS"]
 
 #: (metric key, column title) shown in comparison tables
 TABLE_METRICS = (
@@ -26,20 +28,45 @@ def compare(controllers, road, vehicle, *, actuators=None, progress: bool = True
     return [simulate(road, vehicle, c, actuators=actuators, **sim_options) for c in bar]
 
 
-def metric_value(result, key: str) -> float:
-    """``result.metrics[key]``; ``rms_comfort_acc`` is the seat's RMS acceleration on a
-    seat model, else the body's."""
-    if key == "rms_comfort_acc":
-        return result.metrics.get("rms_seat_acc", result.metrics["rms_body_acc"])
-    return result.metrics[key]
+def _value(result, key: str, bound: BoundResult | None) -> float:
+    res = result.result if isinstance(result, BoundResult) else result
+    if key == "cost":
+        if bound is None:
+            raise ValueError("key 'cost' needs the bound as a BoundResult (it holds the cost)")
+        return ride_cost_of(res, bound.cost, bound.vehicle)
+    return res.metric(key)
+
+
+def gain_fraction(controller_result, passive_result, bound_result, key: str = "cost") -> float:
+    """How much of the attainable improvement a controller achieves:
+    ``(passive − controller) / (passive − bound)``.
+
+    1 means as good as the clairvoyant bound, 0 no better than passive, < 0 worse.
+    ``key`` is ``"cost"`` (the ride cost, :func:`ocp.sim.metrics.ride_cost_of`; needs
+    ``bound_result`` as a :class:`~ocp.optimize.bound.BoundResult`), ``"rms_comfort_acc"``
+    (seat acceleration on a seat model, else body) or any metric key
+    (``"rms_body_acc"``, ``"rms_tire_deflection"``…). Results may be
+    :class:`~ocp.sim.result.SimulationResult` or :class:`~ocp.optimize.bound.BoundResult`.
+
+    Raises
+    ------
+    ValueError
+        When the bound does not improve on passive for ``key`` (the fraction is undefined).
+    """
+    bound = bound_result if isinstance(bound_result, BoundResult) else None
+    c, p, b = (_value(r, key, bound) for r in (controller_result, passive_result, bound_result))
+    if not p - b > 0.0:
+        raise ValueError(f"the bound does not improve on passive for {key} "
+                         f"(passive {p:.6g}, bound {b:.6g}): the gain fraction is undefined")
+    return float((p - c) / (p - b))
 
 
 def comparison_table(results: list, baseline: int = 0, bound=None) -> str:
     """A plain-text table: each metric and its ratio to ``results[baseline]``.
 
-    With ``bound`` (an :class:`ocp.optimize.bound.BoundResult` on the same road) the bound is a
-    row too, and two columns give each run's gain as a fraction of the bound's
-    (:func:`ocp.optimize.bound.gain_fraction`): in ride cost and in RMS comfort acceleration.
+    With ``bound`` (a :class:`~ocp.optimize.bound.BoundResult` on the same road) the bound
+    is a row too, and two columns give each run's gain as a fraction of the bound's
+    (:func:`gain_fraction`): in ride cost and in RMS comfort acceleration.
     """
     base = results[baseline]
     runs = results + ([bound.result] if bound is not None else [])
@@ -50,7 +77,7 @@ def comparison_table(results: list, baseline: int = 0, bound=None) -> str:
     for r in runs:
         cells = [r.info["controller"]]
         for key, _ in TABLE_METRICS:
-            v, b = metric_value(r, key), metric_value(base, key)
+            v, b = r.metric(key), base.metric(key)
             cells.append(f"{v:.4g} ({v / b:.3f})" if b else f"{v:.4g}")
         if bound is not None:
             cells += [f"{gain_fraction(r, base, bound, key):.3f}"

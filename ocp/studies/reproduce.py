@@ -1,76 +1,25 @@
 """Reproduction of the thesis' Tables 7.1–7.10: passive, LQR and FLC on four roads.
 
-Every run is ours (``simulate``); the thesis' printed values sit beside them. Where
-the thesis is underspecified we chose — never tuned to its numbers — and
-:data:`CHOICES` lists each choice; the output prints it with the tables.
+Every run is ours (``simulate``); the thesis' printed values
+(:mod:`ocp.studies.thesis`) sit beside them. Where the thesis is underspecified we
+chose — never tuned to its numbers — and :data:`~ocp.studies.thesis.CHOICES` lists each
+choice; the output prints it with the tables. :func:`ocp.plots.plot_reproduction` draws
+the responses.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from controllers.fuzzy import FuzzyController, FuzzySettings
 from controllers.lqr import LQR
 from controllers.passive import Passive
-from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.plots import save
 from ocp.sim.simulate import simulate
+from ocp.studies.thesis import CHOICES, ROAD_TITLES, ROADS, TABLE_NUMBERS, THESIS
 
-__all__ = ["THESIS", "CHOICES", "ROADS", "Reproduction", "reproduce"]
-
-ROADS = {"step": StepRoad(), "bump": BumpRoad(), "sine": SineRoad(),
-         "iso_c": ISO8608Road("C", speed=20.0, seed=0)}
-ROAD_TITLES = {"step": "Step", "bump": "Bump", "sine": "Sine wave", "iso_c": "Road type C"}
-
-#: thesis Tables 7.1–7.4 (quarter car) and 7.6–7.9 (seat): RMS acceleration [m/s²]
-#: (body; seat for the seat model) and RMS tyre deflection [m]; the seat tables'
-#: passive column is the quarter car's (DESIGN.md §3)
-THESIS = {
-    "quarter_car": {
-        "step": {"passive": (0.8295, 3.359e-3), "lqr": (0.6655, 3.170e-3), "fuzzy": (0.6851, 2.866e-3)},
-        "bump": {"passive": (0.6271, 1.565e-3), "lqr": (0.4492, 1.170e-3), "fuzzy": (0.3631, 9.907e-4)},
-        "sine": {"passive": (5.319, 1.274e-2), "lqr": (3.281, 8.064e-3), "fuzzy": (2.687, 6.672e-3)},
-        "iso_c": {"passive": (2.068, 4.949e-3), "lqr": (1.789, 4.593e-3), "fuzzy": (1.761, 4.107e-3)},
-    },
-    "quarter_car_seat": {
-        "step": {"passive": (0.8295, 3.359e-3), "lqr": (0.2552, 2.879e-3), "fuzzy": (0.1668, 2.780e-3)},
-        "bump": {"passive": (0.6271, 1.565e-3), "lqr": (0.5341, 1.073e-3), "fuzzy": (0.3323, 9.363e-4)},
-        "sine": {"passive": (5.319, 1.274e-2), "lqr": (3.272, 5.163e-3), "fuzzy": (2.519, 5.480e-3)},
-        "iso_c": {"passive": (2.068, 4.949e-3), "lqr": (0.9436, 4.809e-3), "fuzzy": (0.7655, 4.059e-3)},
-    },
-}
-TABLE_NUMBERS = {"quarter_car": {"step": "7.1", "bump": "7.2", "sine": "7.3", "iso_c": "7.4"},
-                 "quarter_car_seat": {"step": "7.6", "bump": "7.7", "sine": "7.8", "iso_c": "7.9"}}
-
-CHOICES = (
-    "run length 10 s at dt = 1 ms for every road; metrics over the whole run (the thesis "
-    "gives neither)",
-    "step: 0.07 m at t = 0.5 s through a first-order lag, tau = 0.01 s (thesis: 'a filter')",
-    "bump: one 1-cos bump 0.05 m high, 5 m long at 20 m/s, from t = 0.5 s (thesis Fig. 4.4 "
-    "has no numbers)",
-    "sine: 0.07 m, 1 Hz, from t = 0 (fully specified; the steady state is 5.340 m/s^2 RMS in "
-    "closed form, the thesis prints 5.319)",
-    "road type C: ISO 8608 class C geometric mean Gd(n0) = 256e-6 m^3, harmonic superposition, "
-    "seed 0, 20 m/s. The thesis' own Table 4.1 value (15.23e-6 m^3) and its shaping filter "
-    "eq. 4.16 (pole 2*pi*n0 not scaled by speed, Simulink white noise of unstated sampling) "
-    "cannot both hold; its passive 2.068 m/s^2 matches neither, so the ISO class is used",
-    "LQR: the thesis weights Q = 1e6 diag(10,5,7,3), R = 1 (seat: Q2 = 1e9 diag(10,5,1,1,7,2), "
-    "R2 = I) on our sign-corrected A, B; the thesis printed A with two typos, and if its "
-    "simulation used them its gains differ from these",
-    "FLC: Table 6.1 rules (rule 25 = ZE) on the smooth Gaussian surface, defaults of "
-    "FuzzySettings (input sigma 0.15, output centres (-1,-0.6,-0.3,0,0.3,0.6,1), force 2 kN, "
-    "seat force 300 N); 'thesis' scaling: inputs divided by the maxima of |x_s|, |v_s| "
-    "(|x_p|, |v_p|) of the passive run on the same road, since the thesis' divide-by-the-"
-    "run's-maximum needs the maxima in advance",
-    "seat model: the suspension and seat dampers are both semi-active (0-4000 and 0-1000 "
-    "N*s/m); thesis comparison = seat acceleration over the passive QUARTER CAR's body "
-    "acceleration (as the thesis' tables do), fair comparison = over the passive seat model's "
-    "seat acceleration",
-)
-
+__all__ = ["Reproduction", "reproduce"]
 
 @dataclass
 class Reproduction:
@@ -161,30 +110,6 @@ class Reproduction:
                     line += f"{'':>13s}({fair:.3f})"
                 lines.append(line)
         return lines
-
-    def figure(self, path=None) -> Figure:
-        """Body (quarter car) and seat (seat model) displacement, as thesis Figs. 6.16–6.23."""
-        fig = Figure(figsize=(16, 7), layout="constrained")
-        axes = fig.subplots(2, len(ROADS), sharex="col")
-        for row, (vehicle, state, title) in enumerate((
-                ("quarter_car", 0, "body displacement x_s [m]"),
-                ("quarter_car_seat", 0, "seat displacement x_p [m]"))):
-            for col, road in enumerate(ROADS):
-                ax = axes[row, col]
-                for ctrl in ("passive", "lqr", "fuzzy"):
-                    r = self.results[(vehicle, road, ctrl)]
-                    ax.plot(r.t, r.x[:, state], lw=0.9, label=r.info["controller"])
-                ax.plot(r.t, r.road, color="0.6", lw=0.7, ls="--", label="road")
-                ax.set_title(f"{ROAD_TITLES[road]} — {vehicle.replace('_', ' ')}", fontsize=9)
-                ax.grid(alpha=0.3)
-                if col == 0:
-                    ax.set_ylabel(title)
-        axes[0, 0].legend(fontsize=7)
-        for ax in axes[-1]:
-            ax.set_xlabel("time [s]")
-        if path is not None:
-            save(fig, path)
-        return fig
 
 
 def _controllers(passive_result):

@@ -7,7 +7,7 @@ from controllers.mpc import MPC, MPCSettings, condensed_prediction
 from controllers.ride_cost import RideCost
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.optimize.bound import ride_cost_of
+from ocp.sim.metrics import ride_cost_of
 from ocp.sim.simulate import simulate
 
 

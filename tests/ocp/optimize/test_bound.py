@@ -8,8 +8,10 @@ from controllers.ride_cost import RideCost
 from models.actuators.ideal import SemiActiveActuator
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
-from ocp.optimize.bound import (BoundError, BoundResult, ScheduledDamping, clairvoyant_bound,
-                       gain_fraction, replay, ride_cost_of)
+from controllers.scheduled import ScheduledDamping
+from ocp.optimize.bound import BoundError, BoundResult, clairvoyant_bound, replay
+from ocp.sim.metrics import ride_cost_of
+from ocp.studies.compare import gain_fraction
 from ocp.sim.result import SimulationResult
 from ocp.sim.simulate import simulate
 
@@ -129,7 +131,7 @@ def test_gain_fraction(qc, causal):
 
 
 def test_cold_start_reaches_the_same_optimum(qc):
-    cold = clairvoyant_bound(ROAD, QuarterCar(), duration=DURATION, dt=DT, warm_start=False)
+    cold = clairvoyant_bound(ROAD, QuarterCar(), duration=DURATION, dt=DT, start="cold")
     assert cold.info["warm_start"] == "cold" and cold.info["warm_start_objective"] is None
     assert cold.objective == pytest.approx(qc.objective, rel=LOCAL_OPTIMA_RTOL)
 
@@ -165,7 +167,7 @@ def test_seat_model(seat):
     (dict(max_iter=0), "max_iter"),
     (dict(max_iter=2.5), "max_iter"),
     (dict(tol=0.0), "tol"),
-    (dict(warm_start="yes"), "warm_start"),
+    (dict(start="yes"), "start"),
     (dict(actuators=(SemiActiveActuator(), SemiActiveActuator())), "actuator"),
 ])
 def test_bad_input_is_rejected(kwargs, match):

@@ -20,8 +20,9 @@ from models.roads import BumpRoad, ISO8608Road
 from models.vehicles import QuarterCar
 from ocp.sim.assembly import actuator_state0, plant_function
 from ocp.integrators import get_integrator
-from ocp.factory import (CAR_DAMPERS, VALIDATION_PEAK_FORCE, VALIDATION_PEAK_VELOCITY,
-                         car_force_scale, make_controller, make_damper_actuator, make_vehicle)
+from models.actuators.car_scale import (CAR_DAMPERS, VALIDATION_PEAK_FORCE,
+                                        VALIDATION_PEAK_VELOCITY, car_damper, car_force_scale)
+from ocp.factory import make_controller, make_vehicle
 from ocp.sim.damper import hysteresis_loop
 from ocp.integrators.implicit import rosenbrock_step
 from ocp.sim.reference import scipy_replay
@@ -69,7 +70,7 @@ def test_force_scale_is_an_exact_scaling_of_spencers_parameters():
 @pytest.mark.parametrize("name", ["bingham", "bouc-wen", "spencer"])
 def test_car_force_scales_come_from_the_validation_loops(name):
     """The documented peaks behind the car scale are what the hysteresis loops give."""
-    damper = make_damper_actuator(name, SemiActiveActuator()).damper
+    damper = car_damper(name, SemiActiveActuator()).damper
     if name == "bingham":
         damper = type(damper)()  # the published model, exact sign
     loop = hysteresis_loop(damper, voltage=damper.voltage_range[1])
@@ -83,7 +84,7 @@ def test_mr_plant_at_rest_stays_at_rest():
     """The accumulator preload is carried by the static equilibrium: no force, no drift."""
     car = QuarterCar()
     for name in CAR_DAMPERS[1:]:
-        acts = (make_damper_actuator(name, SemiActiveActuator()),)
+        acts = (car_damper(name, SemiActiveActuator()),)
         plant = plant_function(car, acts, get_integrator("rodas4"), 1e-3, 10)
         a0 = actuator_state0(acts, 1e-3)
         x_next, a_next, _, u, _ = (np.array(m, dtype=float).ravel()
@@ -165,9 +166,9 @@ def test_bad_mr_configurations_are_rejected(spencer_car):
     with pytest.raises(TypeError, match="damper must be"):
         MRDamperActuator("spencer")
     with pytest.raises(ValueError, match="lag/delay"):
-        make_damper_actuator("spencer", SemiActiveActuator(lag=0.01))
+        car_damper("spencer", SemiActiveActuator(lag=0.01))
     with pytest.raises(ValueError, match="unknown damper"):
-        make_damper_actuator("magic", SemiActiveActuator())
+        car_damper("magic", SemiActiveActuator())
     with pytest.raises(ValueError, match="substeps must be a positive integer"):
         simulate(vehicle=car, actuators=acts, duration=0.1, substeps=float("nan"))
     with pytest.raises(ValueError, match="force is discontinuous"):
@@ -223,11 +224,11 @@ def test_stiffness_check_judges_every_damper_where_it_is_stiff():
     seat_mr = (SemiActiveActuator(), MRDamperActuator(Spencer(), 0.5, b_max=1000.0))
     with pytest.raises(ValueError, match="unstable with the explicit rk4"):
         simulate(BumpRoad(), seat, actuators=seat_mr, duration=0.1, integrator="rk4", substeps=1)
-    bingham = (make_damper_actuator("bingham", SemiActiveActuator()),)
+    bingham = (car_damper("bingham", SemiActiveActuator()),)
     with pytest.raises(ValueError, match=r"bingham MR damper.*substeps >= 2"):
         simulate(BumpRoad(), QuarterCar(), actuators=bingham, duration=0.1, dt=2e-3,
                  integrator="rk4", substeps=1)
-    stiff_seat = (make_damper_actuator("spencer", SemiActiveActuator()),
+    stiff_seat = (car_damper("spencer", SemiActiveActuator()),
                   SemiActiveActuator(b_max=60_000.0))
     with pytest.raises(ValueError, match="too long for the force held by the ideal actuator"):
         simulate(BumpRoad(), seat, Passive(60_000.0), actuators=stiff_seat, dt=4e-3, duration=0.1)

@@ -130,10 +130,9 @@ def test_road_samples_are_cached_for_frozen_roads_only():
     from dataclasses import dataclass
 
     from models.roads import Road
-    from ocp.sim.simulate import _road_samples
 
     road = ISO8608Road(seed=9)
-    assert _road_samples(road, 1e-3, 100) is _road_samples(ISO8608Road(seed=9), 1e-3, 100)
+    assert road.samples(1e-3, 100) is ISO8608Road(seed=9).samples(1e-3, 100)
 
     @dataclass
     class Ramp(Road):  # a user's mutable (unhashable) road still works, uncached

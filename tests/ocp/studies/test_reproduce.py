@@ -6,7 +6,9 @@ import pytest
 
 from models.vehicles import QuarterCar
 from ocp.cli import main
-from ocp.studies.reproduce import ROADS, THESIS, reproduce
+from ocp.plots import plot_reproduction
+from ocp.studies.reproduce import reproduce
+from ocp.studies.thesis import ROADS, THESIS
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +56,7 @@ def test_text_and_figure(rep, tmp_path):
     for number in ("7.1", "7.4", "7.6", "7.9", "7.5", "7.10"):
         assert f"Table {number}:" in text
     assert "Choices where the thesis is silent" in text
-    rep.figure(tmp_path / "f.png")
+    plot_reproduction(rep, tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 20_000
 
 
