@@ -9,7 +9,10 @@ into the dissipative domain (clipped-optimal control).
 Two designs:
 
 * :class:`LQR` — state weights; by default the thesis' ``Q = 1e6·diag(10, 5, 7, 3)``,
-  ``R = 1`` (quarter car) or ``Q2 = 1e9·diag(10, 5, 1, 1, 7, 2)``, ``R2 = I`` (seat);
+  ``R = 1`` (quarter car) or ``Q2 = 1e9·diag(10, 5, 1, 1, 7, 2)``, ``R2 = I`` (seat),
+  fed back as the thesis writes it, ``u* = −Kx`` on the absolute state, or on the
+  deviation from the static equilibrium on the road under the wheel,
+  ``u* = −K(x − e·x_r)`` (``feedback="relative"``);
 * :class:`OutputLQR` — the design an engineer would use: the ride cost of
   :class:`~controllers.ride_cost.RideCost` on the comfort acceleration (which depends
   on ``u``: ``a = C_a x + D_a u``, hence the cross term ``N = C_aᵀ w D_a``), tyre
@@ -30,7 +33,11 @@ from controllers.base import ControlLaw, Controller
 from controllers.ride_cost import WEIGHTINGS, RideCost, wk_augmented
 from models._validation import check_choice, check_nonnegative
 
-__all__ = ["lqr_gain", "LQR", "OutputLQR", "THESIS_WEIGHTS"]
+__all__ = ["lqr_gain", "LQR", "OutputLQR", "THESIS_WEIGHTS", "FEEDBACKS"]
+
+#: what :class:`LQR` feeds back: the absolute state, or its deviation from the static
+#: equilibrium on the road's current height
+FEEDBACKS = ("absolute", "relative")
 
 #: thesis eqs. (6.7)–(6.8): state weights (diagonal) and force weights, by state count
 THESIS_WEIGHTS = {
@@ -56,11 +63,6 @@ def lqr_gain(A, B, Q, R, N=None):
     return K, P
 
 
-def _feedback_law(name: str, vehicle, K: np.ndarray) -> ControlLaw:
-    """``u* = −K x`` on the absolute state (the thesis' law)."""
-    return ControlLaw.stateless(name, vehicle, lambda x, w: -ca.mtimes(ca.DM(K), x))
-
-
 def _relative(vehicle, x, w):
     """Deviation ``x − e·w`` from the static equilibrium on the road's current height."""
     return x - ca.DM(vehicle.road_equilibrium) * w[0]
@@ -76,10 +78,15 @@ class LQR(Controller):
         Diagonal of ``Q`` (one weight per state, SI); default the thesis' for the vehicle.
     r : tuple of float, optional
         Diagonal of ``R`` [1/N²]; default the thesis' (1 per force).
+    feedback : {"absolute", "relative"}
+        ``u* = −Kx`` (the thesis' eq. as printed) or ``u* = −K(x − e·x_r)`` with
+        ``e = −A⁻¹L``: displacements measured from the equilibrium on the road under the
+        wheel (the gain is the same; the absolute law adds the force ``K·e·x_r``).
     """
 
     q: tuple | None = None
     r: tuple | None = None
+    feedback: str = "absolute"
 
     name = "lqr"
 
@@ -91,10 +98,13 @@ class LQR(Controller):
                 object.__setattr__(self, name, value)
         if self.r is not None and min(self.r) <= 0:
             raise ValueError("every entry of r must be positive (R must be invertible)")
+        check_choice("feedback", self.feedback, FEEDBACKS)
 
     @property
     def label(self) -> str:
-        return "LQR (thesis weights)" if self.q is None and self.r is None else "LQR"
+        parts = ["thesis weights"] if self.q is None and self.r is None else []
+        parts += ["road-relative"] if self.feedback == "relative" else []
+        return f"LQR ({', '.join(parts)})" if parts else "LQR"
 
     def weights(self, vehicle):
         """``(Q, R)`` for ``vehicle`` as matrices."""
@@ -114,7 +124,11 @@ class LQR(Controller):
         return lqr_gain(lin.A, lin.B, *self.weights(vehicle))[0]
 
     def law(self, vehicle, dt: float, actuators: tuple) -> ControlLaw:
-        return _feedback_law("lqr_law", vehicle, self.gain(vehicle))
+        K = ca.DM(self.gain(vehicle))
+        if self.feedback == "absolute":  # the thesis' law
+            return ControlLaw.stateless("lqr_law", vehicle, lambda x, w: -ca.mtimes(K, x))
+        return ControlLaw.stateless("lqr_relative_law", vehicle,
+                                    lambda x, w: -ca.mtimes(K, _relative(vehicle, x, w)))
 
 
 @dataclass(frozen=True)

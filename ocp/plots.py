@@ -10,6 +10,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from ocp.studies.compare import TABLE_METRICS
+from ocp.studies.reproduce import CONTROLLERS
 from ocp.studies.thesis import ROAD_TITLES, ROADS
 
 __all__ = ["plot_result", "plot_comparison", "plot_ratios", "plot_hysteresis",
@@ -153,7 +154,7 @@ def plot_reproduction(rep, path=None, fig: Figure | None = None) -> Figure:
             ("quarter_car_seat", 0, "seat displacement x_p [m]"))):
         for col, road in enumerate(ROADS):
             ax = axes[row, col]
-            for ctrl in ("passive", "lqr", "fuzzy"):
+            for ctrl in CONTROLLERS:
                 r = rep.results[(vehicle, road, ctrl)]
                 ax.plot(r.t, r.x[:, state], lw=0.9, label=r.info["controller"])
             ax.plot(r.t, r.road, color="0.6", lw=0.7, ls="--", label="road")

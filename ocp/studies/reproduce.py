@@ -19,7 +19,12 @@ from models.vehicles import QuarterCar, QuarterCarSeat
 from ocp.sim.simulate import simulate
 from ocp.studies.thesis import CHOICES, ROAD_TITLES, ROADS, TABLE_NUMBERS, THESIS
 
-__all__ = ["Reproduction", "reproduce"]
+__all__ = ["CONTROLLERS", "Reproduction", "reproduce"]
+
+#: the controllers of each table, and the thesis column each is compared with
+CONTROLLERS = {"passive": "passive", "lqr": "lqr", "lqr_relative": "lqr", "fuzzy": "fuzzy"}
+_LABELS = {"passive": "passive", "lqr": "lqr", "lqr_relative": "lqr rel.", "fuzzy": "fuzzy"}
+
 
 @dataclass
 class Reproduction:
@@ -96,13 +101,13 @@ class Reproduction:
                 f"{'seat model (seat acceleration)' if seat else 'quarter car'}")
         lines = [head, f"  {'':22s}{'thesis (ratio)':>22s}{'ours (ratio)':>22s}"
                        f"{'ours/thesis':>13s}" + (f"{'fair ratio':>22s}" if seat else "")]
-        for ctrl in ("passive", "lqr", "fuzzy"):
+        for ctrl, column in CONTROLLERS.items():
             r = self._row(vehicle, road, ctrl)
             th = THESIS[vehicle][road]
             for q, (key, unit) in enumerate((("acc", "m/s^2"), ("tire", "m"))):
-                t_val, t_ratio = th[ctrl][q], th[ctrl][q] / th["passive"][q]
+                t_val, t_ratio = th[column][q], th[column][q] / th["passive"][q]
                 ours, ratio = r[key], r[f"{key}_ratio"]
-                label = f"{ctrl} {'acc' if key == 'acc' else 'tyre'} [{unit}]"
+                label = f"{_LABELS[ctrl]} {'acc' if key == 'acc' else 'tyre'} [{unit}]"
                 line = (f"  {label:22s}{t_val:>13.4g} ({t_ratio:.3f}){ours:>13.4g} ({ratio:.3f})"
                         f"{ours / t_val:>13.3f}")
                 if seat:
@@ -114,7 +119,7 @@ class Reproduction:
 
 def _controllers(passive_result):
     fuzzy = FuzzyController(FuzzySettings().with_run_maxima(passive_result))
-    return {"lqr": LQR(), "fuzzy": fuzzy}
+    return {"lqr": LQR(), "lqr_relative": LQR(feedback="relative"), "fuzzy": fuzzy}
 
 
 def reproduce(duration: float = 10.0, dt: float = 1e-3, progress: bool = True,
@@ -138,8 +143,8 @@ def reproduce(duration: float = 10.0, dt: float = 1e-3, progress: bool = True,
             tire = res.metrics["rms_tire_deflection"]
             row = {"vehicle": vehicle.name, "road": road, "controller": ctrl,
                    "acc": acc, "tire": tire,
-                   "thesis_acc": THESIS[vehicle.name][road][ctrl][0],
-                   "thesis_tire": THESIS[vehicle.name][road][ctrl][1],
+                   "thesis_acc": THESIS[vehicle.name][road][CONTROLLERS[ctrl]][0],
+                   "thesis_tire": THESIS[vehicle.name][road][CONTROLLERS[ctrl]][1],
                    "acc_ratio": acc / base.metrics["rms_body_acc"],
                    "tire_ratio": tire / base.metrics["rms_tire_deflection"],
                    "rms_weighted_acc": res.metrics["rms_weighted_acc"]}

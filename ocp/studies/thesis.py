@@ -46,8 +46,16 @@ CHOICES = (
     "eq. 4.16 (pole 2*pi*n0 not scaled by speed, Simulink white noise of unstated sampling) "
     "cannot both hold; its passive 2.068 m/s^2 matches neither, so the ISO class is used",
     "LQR: the thesis weights Q = 1e6 diag(10,5,7,3), R = 1 (seat: Q2 = 1e9 diag(10,5,1,1,7,2), "
-    "R2 = I) on our sign-corrected A, B; the thesis printed A with two typos, and if its "
-    "simulation used them its gains differ from these",
+    "R2 = I) on our sign-corrected A, B, fed back as the thesis writes it, u = -Kx on the "
+    "absolute state ('lqr'), and on the deviation from the equilibrium on the road under the "
+    "wheel, u = -K(x - e*x_r), e = -A^-1 L ('lqr road-relative'). The thesis text does not "
+    "say which (eq. 6.1 'u = -Kx'; displacements 'measured from their respective equilibrium "
+    "positions'; its Simulink diagram is an image); the road-relative law reproduces its "
+    "sine cell (Table 7.3: ours 0.620 / 0.631 of passive, thesis 0.617 / 0.633), the "
+    "absolute one does not (0.773 / 0.778) - an inference from the numbers, not a statement "
+    "of the thesis. Gains from the thesis' printed A (two typos) do not explain the gap "
+    "(0.869 clipped, 0.913 unclipped on the sine). Neither law reproduces the step, bump "
+    "and ISO cells, whose roads the thesis leaves underspecified, nor the seat tables",
     "FLC: Table 6.1 rules (rule 25 = ZE) on the smooth Gaussian surface, defaults of "
     "FuzzySettings (input sigma 0.15, output centres (-1,-0.6,-0.3,0,0.3,0.6,1), force 2 kN, "
     "seat force 300 N); 'thesis' scaling: inputs divided by the maxima of |x_s|, |v_s| "

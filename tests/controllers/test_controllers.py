@@ -2,6 +2,7 @@
 import control
 import numpy as np
 import pytest
+from scenarios import dissipative_clip
 
 from controllers import ADD, LQR, SHADD, Groundhook, Hybrid, OutputLQR, Skyhook, lqr_gain
 from controllers.base import NumericController
@@ -65,19 +66,35 @@ def _weights(design, vehicle, A, B):
     return Cz.T @ W @ Cz, Dz.T @ W @ Dz + c.w_force * np.eye(vehicle.nu), Cz.T @ W @ Dz
 
 
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
-@pytest.mark.parametrize("vehicle", VEHICLES, ids=["qc", "seat"])
-def test_every_controller_is_dissipative_at_random_states(vehicle, name):
-    """Seeded property: u·v_rel ≤ 0 and |u| ≤ b_max|v_rel| per damper, any state and demand."""
+#: laws that choose a damping coefficient in [b_min, b_max] themselves (their demand is
+#: dissipative by construction) and laws that demand an ideal force the actuator clips
+SEMI_ACTIVE_LAWS = ("passive", "passive-hard", "skyhook", "groundhook", "add", "sh-add",
+                    "mpc", "mpc-preview")
+IDEAL_FORCE_LAWS = ("skyhook-continuous", "groundhook-continuous", "hybrid", "lqr",
+                    "lqr-output", "lqr-wk", "fuzzy")
+#: the MPC's QP is solved to OSQP's eps = 1e-4 in kN (absolute and relative): its planned
+#: force may leave the dissipative interval by that much
+MPC_FORCE_ATOL = 1.0  # N
+
+
+def test_the_two_families_cover_every_controller():
+    assert set(SEMI_ACTIVE_LAWS) | set(IDEAL_FORCE_LAWS) == set(CONTROLLERS)
+
+
+def _random_demands(vehicle, name, n=300, seed=11):
+    """``(x, u*)`` pairs of the law ``name`` at seeded random states, road heights and law
+    states (the laws' own output, before any actuator). An MPC sample that fell back to
+    its clipped LQR (the QP unsolved) is left out: the fallback is an ideal-force law."""
     actuators = vehicle.default_actuators()
     controller = CONTROLLERS[name](actuators)
-    plant = plant_function(vehicle, actuators, get_integrator("zoh"), 1e-3)
-    rng = np.random.default_rng(11)
+    rng = np.random.default_rng(seed)
     if isinstance(controller, NumericController):
-        controller.start(vehicle, 1e-3, actuators, rng.normal(0, 0.05, 400))
+        controller.start(vehicle, 1e-3, actuators, rng.normal(0, 0.05, n + 100))
 
         def demand(k, x):
-            return controller.step(k, x, rng.normal(0, 0.05))
+            before = controller.fallback_count()
+            u = controller.step(k, x, rng.normal(0, 0.05))
+            return None if controller.fallback_count() > before else u
     else:
         law = controller.law(vehicle, 1e-3, actuators)
         nc = law.c0.size
@@ -85,18 +102,57 @@ def test_every_controller_is_dissipative_at_random_states(vehicle, name):
         def demand(k, x):
             c = rng.uniform(0, 4000, nc) if name in ("add", "sh-add") else rng.normal(0, 1, nc)
             return np.array(law.function(x, rng.normal(0, 0.05), c)[0]).ravel()
-    for k in range(300):
+    kept = 0
+    for k in range(n):
         x = rng.normal(0, [0.05, 0.5] * (vehicle.nx // 2))
-        _, _, _, u, _ = plant(x, [], demand(k, x), rng.normal(0, 0.05), rng.normal(0, 0.05))
-        u = np.array(u).ravel()
+        u = demand(k, x)
+        if u is not None:
+            kept += 1
+            yield x, u
+    assert kept > 0.9 * n
+
+
+@pytest.mark.parametrize("name", SEMI_ACTIVE_LAWS)
+@pytest.mark.parametrize("vehicle", VEHICLES, ids=["qc", "seat"])
+def test_semi_active_laws_demand_dissipative_forces(vehicle, name):
+    """Seeded property of the LAW (no actuator involved): u*·v_rel ≤ 0 and
+    |u*| ≤ b_max|v_rel| per damper at any state (the MPC: its QP's constraints)."""
+    acts = vehicle.default_actuators()
+    b_min = np.array([a.b_min for a in acts])
+    b_max = np.array([a.b_max for a in acts])
+    if name == "passive-hard":  # the largest b_max on every damper: the seat's is clipped
+        b_max = np.full_like(b_max, b_max.max())
+    tol = MPC_FORCE_ATOL if name.startswith("mpc") else 1e-9
+    for x, ud in _random_demands(vehicle, name):
         v = np.array(vehicle.velocity(x)).ravel()
-        for ui, vi, act in zip(u, v, actuators):
-            assert ui * vi <= 0.0
-            assert abs(ui) <= act.b_max * abs(vi) * (1 + 1e-12) + 1e-12
+        lo, hi = np.minimum(-b_min * v, -b_max * v), np.maximum(-b_min * v, -b_max * v)
+        assert np.all(lo - tol <= ud) and np.all(ud <= hi + tol)
+
+
+@pytest.mark.parametrize("name", IDEAL_FORCE_LAWS)
+@pytest.mark.parametrize("vehicle", VEHICLES, ids=["qc", "seat"])
+def test_the_actuator_projects_ideal_force_demands_onto_the_dissipative_domain(vehicle, name):
+    """These laws demand forces the damper cannot always give (the property that makes the
+    clip matter: some demands push); the actuator delivers the nearest dissipative force,
+    ``−clip(−u*/v, b_min, b_max)·v`` (DESIGN.md §4), computed here independently."""
+    acts = vehicle.default_actuators()
+    b_min = np.array([a.b_min for a in acts])
+    b_max = np.array([a.b_max for a in acts])
+    plant = plant_function(vehicle, acts, get_integrator("zoh"), 1e-3)
+    pushing = 0
+    for x, ud in _random_demands(vehicle, name):
+        v = np.array(vehicle.velocity(x)).ravel()
+        pushing += int(np.any(ud * v > 0))
+        u = np.array(plant(x, [], ud, 0.0, 0.0)[3]).ravel()
+        np.testing.assert_allclose(u, dissipative_clip(ud, v, b_min, b_max), rtol=1e-9,
+                                   atol=1e-9)
+    assert pushing > 30  # of 300: the law alone is not semi-active
 
 
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_every_controller_runs_and_is_dissipative_in_the_loop(name):
+    """The assembly passes every demand through the actuator: in closed loop the applied
+    force is dissipative (it is by the actuator's construction, tested above)."""
     car = QuarterCar()
     actuators = car.default_actuators()
     r = simulate(ISO8608Road(seed=5), car, CONTROLLERS[name](actuators), duration=2.0)
