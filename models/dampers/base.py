@@ -31,8 +31,8 @@ class Damper(ABC):
     state_names: tuple = ()
     #: the model's voltage range [V] (0–0 for a model without a voltage input)
     voltage_range: tuple = (0.0, 0.0)
-    #: the implicit step its hysteresis loops use by default (``ocp.sim.damper``; measured
-    #: per model: the faster at the ~1e-7 accuracy of the default step)
+    #: the implicit step its hysteresis loops use by default (``ocp.sim.damper``; per
+    #: model the faster at the default step's accuracy: ``benchmarks/bench_dampers.py``)
     preferred_integrator: str = "radau"
 
     def __init__(self, params):

@@ -89,7 +89,7 @@ class Spencer(Damper):
 
     name = "spencer"
     state_names = ("y [m]", "z [m]", "u_f [V]")
-    preferred_integrator = "rodas4"  # 6–7× faster than Radau IIA at equal accuracy
+    preferred_integrator = "rodas4"  # faster than Radau IIA at equal accuracy
 
     def __init__(self, params: SpencerParams | None = None):
         super().__init__(params or SpencerParams())

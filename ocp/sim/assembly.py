@@ -240,7 +240,7 @@ def horizon_function(step: ca.Function, n_steps: int) -> ca.Function:
     ``W0``/``W1`` are ``1×N`` rows of the road at the start/end of each sample; ``X``
     holds ``x_1 … x_N`` column-wise, ``Y``, ``U``, ``Ud`` and ``Command`` the outputs,
     forces and actuator commands at ``t_0 … t_{N−1}``. An empty law or actuator state is
-    left out of the ``mapaccum`` (CasADi builds an empty accumulator ~100× slower).
+    left out of the ``mapaccum`` (CasADi builds an empty accumulator far more slowly).
     """
     kept = [i for i in (0, 1, 2) if step.size1_in(i) > 0]
     sx = [ca.SX.sym(step.name_in(i), step.size1_in(i)) for i in range(5)]

@@ -3,9 +3,9 @@
 The piston follows ``x(t) = a·sin(2πft)``, ``v = ẋ``; the damper's internal states are
 integrated with an implicit step of :mod:`ocp.integrators.implicit` (the Bouc-Wen and Spencer states
 are stiff), chosen per model unless told otherwise (:attr:`Damper.preferred_integrator
-<models.dampers.Damper.preferred_integrator>`): Rodas4 for Spencer (6–7× faster than
-Radau IIA at dt = 2e-5 s, force within 2e-7/6e-7 of scipy at 0/2.25 V), Radau IIA for
-Bouc-Wen (1.6e-10 against Rodas4's 2.6e-7, in about the same time). The whole run is one
+<models.dampers.Damper.preferred_integrator>`): Rodas4 for Spencer, Radau IIA for
+Bouc-Wen — for each model the faster of the two at the default step's accuracy, which
+the tests check against scipy (timings: ``benchmarks/README.md``). The whole run is one
 ``mapaccum`` compiled to C and cached (:mod:`ocp.codegen`), with the voltage an input,
 so one library serves every voltage.
 """
@@ -109,10 +109,10 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
     cycles : int
         Cycles simulated (the first ones settle the internal states).
     dt : float
-        Step [s]. The default 2e-5 s keeps the force within ~1e-7 of a scipy Radau
-        reference at rtol 1e-10: at the stroke reversals ``|ẋ − ẏ|`` has a kink, where
-        any one-step method drops to first order locally (1e-4 s gives 2.4e-6 at 0 V,
-        2.0e-5 at 2.25 V).
+        Step [s]. The default 2e-5 s keeps the force within 1e-6 of a scipy Radau
+        reference at rtol 1e-10 (tested): at the stroke reversals ``|ẋ − ẏ|`` has a kink,
+        where any one-step method drops to first order locally, so a longer step loses
+        accuracy quickly.
     integrator : {"rodas4", "radau"}, optional
         The implicit step; default the damper's ``preferred_integrator``.
     """
