@@ -1,0 +1,81 @@
+"""The architecture of DESIGN.md §2, checked on the source: imports point down the layers,
+no module imports itself back through a circle, and no computing module imports plots."""
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("models", "controllers", "ocp")
+#: bottom-up layers; a module may import from its own layer or any layer below it
+#: (``ocp.factory``, names → models and controllers, sits low so that studies can use it)
+LAYERS = ["models", "controllers", "ocp.factory", "ocp.integrators", "ocp.codegen", "ocp.sim",
+          "ocp.optimize", "ocp.studies", "ocp.plots", "ocp.cli", "ocp"]
+#: the only module besides ocp.plots allowed to import ocp.plots (it draws what it runs)
+PLOT_USERS = {"ocp.cli"}
+
+
+def _modules() -> dict:
+    """``{module name: set of imported project modules}`` for every project source file."""
+    out = {}
+    for package in PACKAGES:
+        for path in (ROOT / package).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+            imported = set()
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                    imported.add(node.module)
+                elif isinstance(node, ast.Import):
+                    imported.update(a.name for a in node.names)
+            out[name] = {m for m in imported if m.split(".")[0] in PACKAGES}
+    return out
+
+
+def _layer(module: str) -> int:
+    """Index of the most specific layer containing ``module``."""
+    best = max((p for p in LAYERS if module == p or module.startswith(p + ".")), key=len)
+    return LAYERS.index(best)
+
+
+MODULES = _modules()
+
+
+def test_the_modules_were_found():
+    assert {"models.vehicles.base", "controllers.lqr", "ocp.sim.simulate", "ocp.cli"} <= set(MODULES)
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_imports_point_down_the_layers(module):
+    if module == "ocp":  # the package's public API re-exports from its layers
+        return
+    for imported in MODULES[module]:
+        assert _layer(imported) <= _layer(module), f"{module} imports {imported} (upward)"
+
+
+def test_no_import_circle():
+    """Depth-first search over the module graph (package ``__init__`` re-exports are
+    edges too, except the top-level ``ocp`` API, which nothing inside imports)."""
+    graph = {m: {i for i in deps if i in MODULES and i != "ocp"} for m, deps in MODULES.items()}
+    state, path = {}, []
+
+    def visit(m):
+        state[m] = "open"
+        path.append(m)
+        for d in sorted(graph[m]):
+            if state.get(d) == "open":
+                cycle = path[path.index(d):] + [d]
+                raise AssertionError("import circle: " + " -> ".join(cycle))
+            if d not in state:
+                visit(d)
+        path.pop()
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m)
+
+
+def test_no_computing_module_imports_plots():
+    users = {m for m, deps in MODULES.items() if "ocp.plots" in deps}
+    assert users <= PLOT_USERS, f"{sorted(users - PLOT_USERS)} import ocp.plots"
