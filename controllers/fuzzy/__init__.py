@@ -1,9 +1,11 @@
-"""Fuzzy logic controller (thesis §6.2): the rule base, the smooth surface compiled into
-the loop, and the exact Mamdani reference."""
-from controllers.fuzzy.rules import LABELS, RULES
-from controllers.fuzzy.surface import (SCALING_MODES, FuzzyController, FuzzySettings, exact_mamdani,
-                                       rule_matrix, smooth_surface, smooth_surface_numpy,
-                                       surface_expression, surface_grid, to_skfuzzy)
+"""Fuzzy logic controller (thesis §6.2), one job per module, imports pointing down:
+``rules`` (Table 6.1) and ``settings`` ← ``mamdani`` (the exact reference) ← ``surface``
+(the smooth surface compiled into the loop, the controller)."""
+from controllers.fuzzy.mamdani import exact_mamdani, to_skfuzzy
+from controllers.fuzzy.rules import LABELS, RULES, rule_matrix
+from controllers.fuzzy.settings import SCALING_MODES, FuzzySettings
+from controllers.fuzzy.surface import (FuzzyController, smooth_surface, smooth_surface_numpy,
+                                       surface_expression, surface_grid)
 
 __all__ = ["FuzzySettings", "FuzzyController", "exact_mamdani", "smooth_surface",
            "smooth_surface_numpy", "surface_grid", "to_skfuzzy", "surface_expression",

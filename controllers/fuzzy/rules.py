@@ -8,7 +8,9 @@ pushed down (NB) — which is how Table 6.1 reads.
 """
 from __future__ import annotations
 
-__all__ = ["LABELS", "TABLE_6_1_AS_PRINTED", "RULES", "CORRECTED_RULES"]
+import numpy as np
+
+__all__ = ["LABELS", "TABLE_6_1_AS_PRINTED", "RULES", "CORRECTED_RULES", "rule_matrix"]
 
 #: linguistic labels of the seven sets of every variable, most negative first
 LABELS = ("NB", "NM", "NS", "ZE", "PS", "PM", "PB")
@@ -48,3 +50,12 @@ def _corrected():
 
 #: The rule base the controller uses: Table 6.1 with rules 29 and 30 corrected.
 RULES = _corrected()
+
+
+def rule_matrix(output_centres) -> np.ndarray:
+    """``C[i, j]`` = centre of the output set that rule (position i, velocity j) fires.
+
+    ``C[i, j] = c[RULES[i][j] + 3]`` for the seven output centres ``c`` (NB … PB).
+    """
+    c = np.asarray(output_centres, dtype=float)
+    return c[np.asarray(RULES) + 3]

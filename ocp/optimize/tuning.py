@@ -1,12 +1,13 @@
 """Gradient-based tuning of the fuzzy controller's smooth surface over a training road.
 
-Because :func:`controllers.fuzzy.surface_expression` is differentiable, the whole closed
-loop — plant + semi-active actuator (``ocp.sim.assembly.plant_function``, exact ZOH) + the
-fuzzy law with its parameters as CasADi symbols — is one ``mapaccum`` over the ``N``
-training samples, a function of six numbers only. CasADi's reverse mode gives the
-gradient of the ride objective through all ``N`` steps, the objective and gradient are
-compiled to C together (:func:`ocp.codegen.build`, cached), and scipy's L-BFGS-B
-minimises it within bounds — a small dense problem.
+Because the fuzzy controller's smooth surface is differentiable, the whole closed loop —
+plant + semi-active actuator (``ocp.sim.assembly.plant_function``, exact ZOH) + the
+controller's own demand (:func:`controllers.fuzzy.surface.demand_expression`, the formula
+of :meth:`FuzzyController.law`) with the tuned parameters as CasADi symbols — is one
+``mapaccum`` over the ``N`` training samples, a function of six numbers only. CasADi's
+reverse mode gives the gradient of the ride objective through all ``N`` steps, the
+objective and gradient are compiled to C together (:func:`ocp.codegen.build`, cached),
+and scipy's L-BFGS-B minimises it within bounds — a small dense problem.
 
 Objective (relative to the passive car on the same road, so passive = 1)::
 
@@ -34,9 +35,10 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize
 
-from controllers.fuzzy import FuzzyController, FuzzySettings, surface_expression
+from controllers.fuzzy import FuzzyController, FuzzySettings
+from controllers.fuzzy.surface import demand_expression
 from controllers.passive import Passive
-from models._validation import check_nonnegative, check_positive
+from models._validation import check_choice, check_nonnegative, check_positive, check_positive_int
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
 from ocp.sim.assembly import plant_function
@@ -110,16 +112,27 @@ def ride_objective(metrics: dict, passive: dict, tyre_weight: float) -> float:
     return (acc + tyre_weight * tyre) / (1.0 + tyre_weight)
 
 
+def _parameters(initial: FuzzySettings, z, exp) -> tuple:
+    """``(σ, x_scale, v_scale, F_max, PM, PS)`` from the optimiser's ``z`` (numbers or MX).
+
+    ``σ = σ0·e^{z0}``, ``x_scale = x0·e^{z1}``, ``v_scale = v0·e^{z2}``,
+    ``F_max = F0·e^{z3}``, ``PM = z4``, ``PS = z4·z5``, with ``σ0, x0, v0, F0`` those of
+    ``initial``; ``exp`` is ``math.exp`` or ``casadi.exp``.
+    """
+    return (initial.input_sigma * exp(z[0]), initial.x_scale * exp(z[1]),
+            initial.v_scale * exp(z[2]), initial.force_max * exp(z[3]), z[4], z[4] * z[5])
+
+
+def _odd_centres(pm, ps) -> tuple:
+    """The output centres ``(−1, −PM, −PS, 0, PS, PM, 1)`` NB … PB (numbers or symbols)."""
+    return (-1.0, -pm, -ps, 0.0, ps, pm, 1.0)
+
+
 def _settings_from_z(initial: FuzzySettings, z) -> FuzzySettings:
-    z = np.asarray(z, dtype=float)
-    pm = float(z[4])
-    ps = float(z[4] * z[5])
-    return replace(initial,
-                   input_sigma=initial.input_sigma * math.exp(z[0]),
-                   x_scale=initial.x_scale * math.exp(z[1]),
-                   v_scale=initial.v_scale * math.exp(z[2]),
-                   force_max=initial.force_max * math.exp(z[3]),
-                   output_centres=(-1.0, -pm, -ps, 0.0, ps, pm, 1.0))
+    sigma, x_scale, v_scale, f_max, pm, ps = (
+        float(v) for v in _parameters(initial, np.asarray(z, dtype=float), math.exp))
+    return replace(initial, input_sigma=sigma, x_scale=x_scale, v_scale=v_scale,
+                   force_max=f_max, output_centres=_odd_centres(pm, ps))
 
 
 def tuning_objective_function(vehicle, actuators, initial: FuzzySettings, dt: float,
@@ -139,19 +152,15 @@ def tuning_objective_function(vehicle, actuators, initial: FuzzySettings, dt: fl
     # one sample with the law's parameters p = (σ, x_scale, v_scale, F_max, PM, PS) symbolic
     x, wk, p = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", 2), ca.SX.sym("p", 6)
     sigma, x_scale, v_scale, f_max, pm, ps = (p[i] for i in range(6))
-    xn = ca.fmin(ca.fmax(x[ixs] / x_scale, -1.0), 1.0)
-    vn = ca.fmin(ca.fmax(x[ivs] / v_scale, -1.0), 1.0)
-    centres = ca.vertcat(-1.0, -pm, -ps, 0.0, ps, pm, 1.0)
-    u_demand = f_max * surface_expression(xn, vn, initial.input_centres, sigma, centres)
+    u_demand = demand_expression(initial, x[ixs], x[ivs], x_scale, v_scale, f_max,
+                                 input_sigma=sigma, output_centres=_odd_centres(pm, ps))
     x_next, _, y, _, _ = plant(x, ca.DM(0, 1), u_demand, wk[0], wk[1])  # ideal actuators
     step = ca.Function("fuzzy_tuning_step", [x, wk, p], [x_next, ca.vertcat(y[i_acc], y[i_tyre])])
     loop = step.mapaccum("fuzzy_tuning_loop", n_steps, 1)
 
     z = ca.MX.sym("z", 6)
     x0, W, ref = ca.MX.sym("x0", vehicle.nx), ca.MX.sym("W", 2, n_steps), ca.MX.sym("ref", 2)
-    pz = ca.vertcat(initial.input_sigma * ca.exp(z[0]), initial.x_scale * ca.exp(z[1]),
-                    initial.v_scale * ca.exp(z[2]), initial.force_max * ca.exp(z[3]),
-                    z[4], z[4] * z[5])
+    pz = ca.vertcat(*_parameters(initial, z, ca.exp))
     _, out = loop(x0, W, ca.repmat(pz, 1, n_steps))
     ms_acc = ca.sumsqr(out[0, :]) / n_steps
     ms_tyre = ca.sumsqr(out[1, :]) / n_steps
@@ -163,6 +172,7 @@ def tuning_objective_function(vehicle, actuators, initial: FuzzySettings, dt: fl
 
 
 def _metrics(run) -> dict:
+    """The run's ``rms_body_acc`` [m/s²] and ``rms_tire_deflection`` [m]."""
     return {k: run.metrics[k] for k in ("rms_body_acc", "rms_tire_deflection")}
 
 
@@ -182,22 +192,23 @@ def tune_fuzzy(initial: FuzzySettings | None = None, *, vehicle=None, actuators=
         Training road; default ISO 8608 class C at 20 m/s, seed 0. Test roads are the
         same road with the seeds ``test_seeds``.
     duration, dt : float
-        Training run length and sample time [s] (default 10 s at 2 ms: 5000 samples; 4 s over-fits the seed).
+        Training run length and sample time [s]; default 10 s at 2 ms, 5000 samples
+        (a few seconds over-fit the training seed).
     tyre_weight : float
         ``w`` in the objective (module docstring).
     test_seeds : iterable of int
-        Seeds of the test roads (the training road's class and speed).
+        Seeds of the test roads (the training road's class and speed), validated by
+        the road.
     test_duration : float, optional
         Length of each test run [s]; default ``duration``.
     max_iterations : int
-        L-BFGS-B iterations.
+        L-BFGS-B iterations, at least 1.
     backend, cache_dir
         Passed to :func:`ocp.codegen.build` and :func:`ocp.sim.simulate.simulate`.
     """
     start = time.perf_counter()
     initial = initial or FuzzySettings()
-    if initial.scaling != "fixed":
-        raise ValueError(f"tuning needs fixed input scaling, got scaling={initial.scaling!r}.")
+    check_choice("initial.scaling", initial.scaling, ("fixed",))  # the tuned scales are fixed
     vehicle = vehicle or QuarterCar()
     if vehicle.nu != 1:
         raise ValueError(f"tuning supports one controllable force (the quarter car); "
@@ -206,11 +217,15 @@ def tune_fuzzy(initial: FuzzySettings | None = None, *, vehicle=None, actuators=
     road = road if road is not None else ISO8608Road("C", speed=20.0, seed=0)
     tyre_weight = check_nonnegative("tyre_weight", tyre_weight)
     dt = check_positive("dt", dt)
-    n = int(round(check_positive("duration", duration) / dt))
-    test_duration = duration if test_duration is None else test_duration
-    test_seeds = tuple(int(k) for k in test_seeds)
+    n = check_positive_int("round(duration / dt)", round(check_positive("duration", duration) / dt))
+    test_duration = duration if test_duration is None else check_positive("test_duration",
+                                                                           test_duration)
+    max_iterations = check_positive_int("max_iterations", max_iterations)
+    test_seeds = tuple(test_seeds)
     if test_seeds and not hasattr(road, "seed"):
-        raise ValueError(f"test seeds need a seeded training road (ISO8608Road), got {road.describe()}.")
+        raise ValueError(f"test seeds need a seeded training road (ISO8608Road), "
+                         f"got {road.describe()}.")
+    test_roads = tuple(replace(road, seed=seed) for seed in test_seeds)
     oc = initial.output_centres
     if not np.allclose(oc, -np.asarray(oc)[::-1]) or oc[-1] != 1.0:
         raise ValueError("tuning needs odd output centres with PB = 1, e.g. the default ones.")
@@ -242,20 +257,19 @@ def tune_fuzzy(initial: FuzzySettings | None = None, *, vehicle=None, actuators=
     history = [fun(z0)[0]]
     sol = minimize(fun, z0, jac=True, method="L-BFGS-B", bounds=bounds,
                    callback=lambda zk: history.append(fun(zk)[0]),
-                   options={"maxiter": int(max_iterations)})
+                   options={"maxiter": max_iterations})
     z_best = sol.x if sol.fun <= history[0] else z0
     tuned = _settings_from_z(initial, z_best)
 
     test = []
     test_opts = {**sim_opts, "duration": test_duration}
-    for seed in test_seeds:
-        r = replace(road, seed=seed)
+    for r in test_roads:
         runs = {"passive": _metrics(simulate(r, vehicle, Passive(), **test_opts)),
                 "default": _metrics(simulate(r, vehicle, FuzzyController(initial), **test_opts)),
                 "tuned": _metrics(simulate(r, vehicle, FuzzyController(tuned), **test_opts))}
         for m in runs.values():
             m["objective"] = ride_objective(m, runs["passive"], tyre_weight)
-        test.append({"seed": seed, **runs})
+        test.append({"seed": r.seed, **runs})
 
     params = {"input_sigma": tuned.input_sigma, "x_scale": tuned.x_scale,
               "v_scale": tuned.v_scale, "force_max": tuned.force_max,

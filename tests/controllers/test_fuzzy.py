@@ -179,6 +179,26 @@ def test_fixed_law_is_force_max_times_saturated_surface():
         assert float(u) == pytest.approx(expected, rel=1e-14)
 
 
+def test_demand_expression_with_symbols_equals_law_of_those_settings():
+    """The tuning's symbolic parameters, set to numbers, give the law of those settings."""
+    import casadi as ca
+    from controllers.fuzzy.surface import demand_expression
+
+    car = QuarterCar()
+    s = FuzzySettings(input_sigma=0.2, x_scale=0.08, v_scale=0.5, force_max=1500.0,
+                      output_centres=(-1, -0.5, -0.2, 0, 0.2, 0.5, 1))
+    xs, vs, p = ca.SX.sym("xs"), ca.SX.sym("vs"), ca.SX.sym("p", 6)
+    u = demand_expression(FuzzySettings(), xs, vs, p[1], p[2], p[3], input_sigma=p[0],
+                          output_centres=(-1.0, -p[4], -p[5], 0.0, p[5], p[4], 1.0))
+    f = ca.Function("demand", [xs, vs, p], [u])
+    law = FuzzyController(s).law(car, 1e-3, car.default_actuators())
+    for xs_, vs_ in [(0.02, -0.1), (0.5, 0.1), (-0.03, 3.0)]:
+        x = np.zeros(car.nx)
+        x[car.state_index("xs")], x[car.state_index("vs")] = xs_, vs_
+        expected = float(law.function(x, 0.0, np.zeros(0))[0])
+        assert float(f(xs_, vs_, [0.2, 0.08, 0.5, 1500.0, 0.5, 0.2])) == expected
+
+
 def test_adaptive_envelope_recurrence():
     """c holds m_k = max(|s_k|, λ m_{k−1}, m_min); the inputs are s_k / m_k."""
     car, dt = QuarterCar(), 1e-3
@@ -257,7 +277,7 @@ def test_stepping_mode_equals_horizon_mode(mode):
 
 
 def test_fuzzy_reduces_body_acceleration_on_iso_c():
-    """Default settings (not tuned to the thesis): ratio 0.787 on this road (thesis: 0.851)."""
+    """Default settings (not tuned to the thesis) beat passive on ISO C (thesis ratio: 0.851)."""
     passive = simulate(ISO_C, QuarterCar(), Passive(), duration=10.0)
     flc = simulate(ISO_C, QuarterCar(), FuzzyController(), duration=10.0)
     ratio = flc.metrics["rms_body_acc"] / passive.metrics["rms_body_acc"]
@@ -305,7 +325,7 @@ def test_tuning_objective_equals_simulated_objective():
     p = simulate(ISO_C, car, Passive(), **opts)
     r = simulate(ISO_C, car, FuzzyController(s), **opts)
     ref = np.array([p.metrics["rms_body_acc"] ** 2, p.metrics["rms_tire_deflection"] ** 2])
-    w = ISO_C.sample(np.arange(n + 1) * dt)
+    w = ISO_C.samples(dt, n)
     f = build(tuning_objective_function(car, car.default_actuators(), s, dt, n, 0.7)).function
     z0 = np.array([0, 0, 0, 0, 0.5, 0.4])
     J, g = f(z0, r.x[0], np.vstack([w[:-1], w[1:]]), ref)
@@ -318,10 +338,21 @@ def test_tuning_objective_equals_simulated_objective():
     assert float(np.asarray(g).reshape(-1)[2]) == pytest.approx(fd, rel=1e-4, abs=1e-8)
 
 
-def test_tuning_rejects_unsupported_setups():
+@pytest.mark.parametrize("kwargs, match", [
+    ({"initial": FuzzySettings(scaling="adaptive")}, "initial.scaling must be one of fixed"),
+    ({"vehicle": QuarterCarSeat()}, "one controllable force"),
+    ({"max_iterations": 0}, "max_iterations must be a positive integer"),
+    ({"duration": 1e-4}, "round\\(duration / dt\\) must be a positive integer"),
+    ({"test_duration": -1.0}, "test_duration must be positive"),
+    ({"test_seeds": (1.5,)}, "seed must be an integer"),
+])
+def test_tuning_rejects_unsupported_setups(kwargs, match):
     from ocp.optimize.tuning import tune_fuzzy
 
-    with pytest.raises(ValueError, match="fixed input scaling"):
-        tune_fuzzy(FuzzySettings(scaling="adaptive"))
-    with pytest.raises(ValueError, match="one controllable force"):
-        tune_fuzzy(vehicle=QuarterCarSeat())
+    with pytest.raises(ValueError, match=match):
+        tune_fuzzy(**kwargs)
+
+
+def test_surface_grid_rejects_unknown_method():
+    with pytest.raises(ValueError, match="method must be one of smooth, exact"):
+        surface_grid(None, 5, method="mamdani")
