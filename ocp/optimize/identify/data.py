@@ -1,0 +1,206 @@
+"""Measured records for identification: the CSV reader and the validated ``_Record``.
+
+A record is a uniformly sampled series of piston displacement ``x`` [m], velocity ``v``
+[m/s], damper force ``force`` [N] and command voltage ``voltage`` [V] (zero when the
+model has no voltage input) over strictly increasing time ``t`` [s]. Several records
+(e.g. loops at several voltages and frequencies) are given as lists of arrays, each with
+its own sample time.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["MIN_SAMPLES", "CSV_COLUMNS", "CSV_OPTIONAL", "load_csv"]
+
+#: fewest samples per record (and data rows of a CSV file)
+MIN_SAMPLES = 20
+#: CSV columns: required, optional
+CSV_COLUMNS = ("t", "x", "v", "force")
+CSV_OPTIONAL = ("voltage",)
+
+#: relative tolerance on the sample spacing
+_DT_RTOL = 1e-3
+
+
+@dataclass(frozen=True)
+class _Record:
+    """One validated, uniformly sampled record."""
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    force: np.ndarray
+    voltage: np.ndarray
+    dt: float
+
+    @property
+    def n(self) -> int:
+        return self.t.size
+
+
+def _series(name: str, values, index: int | None) -> np.ndarray:
+    """``values`` as a one-dimensional array of finite floats (the first bad sample named)."""
+    where = name if index is None else f"{name} (record {index})"
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} must be a sequence of real numbers") from None
+    if arr.ndim != 1:
+        raise ValueError(f"{where} must be one-dimensional, got shape {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"{where} has non-finite values (first at sample {bad[0]}: "
+                         f"{arr[bad[0]]})")
+    return arr
+
+
+def _is_multi(t) -> bool:
+    return isinstance(t, (list, tuple)) and len(t) > 0 and np.ndim(t[0]) == 1
+
+
+def _split(t, x, v, force, voltage) -> list:
+    """The input as ``(t, x, v, force, voltage, index)`` per record (``index`` None for a
+    single record), the list lengths checked."""
+    if not _is_multi(t):
+        return [(t, x, v, force, voltage, None)]
+    count = len(t)
+    series = {}
+    for name, value in (("x", x), ("v", v), ("force", force)):
+        if not isinstance(value, (list, tuple)) or len(value) != count:
+            raise ValueError(f"t is a list of {count} records, so {name} must be a list "
+                             f"of {count} arrays too")
+        series[name] = value
+    if voltage is None or np.ndim(voltage) == 0:
+        volts = [voltage] * count
+    elif isinstance(voltage, (list, tuple)) and len(voltage) == count:
+        volts = list(voltage)
+    else:
+        raise ValueError(f"voltage must be one value or a list of {count} (one per record)")
+    return [(t[i], series["x"][i], series["v"][i], series["force"][i], volts[i], i)
+            for i in range(count)]
+
+
+def _voltage(uu, n: int, index: int | None, where: str, v_max: float | None) -> np.ndarray:
+    """The record's voltage series: zeros for Bouc-Wen without one, else checked against
+    the model (``v_max`` None: Bouc-Wen, which takes one constant voltage only)."""
+    if uu is None:
+        if v_max is not None:
+            raise ValueError("the spencer model needs the command voltage (voltage=, or "
+                             "a 'voltage' column)")
+        return np.zeros(n)
+    u = _series("voltage", np.full(n, uu, dtype=object) if np.ndim(uu) == 0 else uu, index)
+    if u.size != n:
+        raise ValueError(f"voltage has {u.size} samples but t has {n}{where}")
+    if v_max is None:  # Bouc-Wen: a fit holds for one voltage
+        if np.ptp(u) > 0.0:
+            raise ValueError("the bouc-wen model has no voltage input: its parameters "
+                             "hold for one voltage; fit each voltage's records "
+                             "separately, or use the spencer model")
+    elif u.min() < 0.0 or u.max() > v_max:
+        raise ValueError(f"voltage must lie within [0, {v_max:g}] V{where}, got "
+                         f"{u.min():g} to {u.max():g} V")
+    return u
+
+
+def _records(t, x, v, force, voltage, v_max: float | None) -> list:
+    """Validate the input into a list of :class:`_Record` (one, or several when every
+    series is a list of arrays). ``v_max`` [V] is the Spencer damper's voltage limit,
+    None for Bouc-Wen (no voltage input)."""
+    records = []
+    for tt, xx, vv, ff, uu, index in _split(t, x, v, force, voltage):
+        where = "" if index is None else f" (record {index})"
+        arrs = {name: _series(name, value, index)
+                for name, value in (("t", tt), ("x", xx), ("v", vv), ("force", ff))}
+        n = arrs["t"].size
+        for name in ("x", "v", "force"):
+            if arrs[name].size != n:
+                raise ValueError(f"{name} has {arrs[name].size} samples but t has {n}{where}")
+        if n < MIN_SAMPLES:
+            raise ValueError(f"too few samples{where}: {n}; identification needs at least "
+                             f"{MIN_SAMPLES}")
+        steps = np.diff(arrs["t"])
+        if np.any(steps <= 0.0):
+            k = int(np.flatnonzero(steps <= 0.0)[0])
+            raise ValueError(f"t must be strictly increasing{where}: t[{k + 1}] = "
+                             f"{arrs['t'][k + 1]:g} s follows t[{k}] = {arrs['t'][k]:g} s")
+        dt = (arrs["t"][-1] - arrs["t"][0]) / (n - 1)
+        if np.max(np.abs(steps - dt)) > _DT_RTOL * dt:
+            raise ValueError(f"t must be uniformly sampled{where}: steps range from "
+                             f"{steps.min():g} to {steps.max():g} s (resample the record)")
+        u = _voltage(uu, n, index, where, v_max)
+        records.append(_Record(arrs["t"], arrs["x"], arrs["v"], arrs["force"], u, float(dt)))
+    if not any(np.any(r.v != 0.0) for r in records):
+        raise ValueError("the piston never moves (v = 0 throughout): nothing to identify")
+    if not any(np.any(r.force != 0.0) for r in records):
+        raise ValueError("the force is zero throughout: nothing to identify")
+    return records
+
+
+def load_csv(path) -> dict:
+    """Read a record from CSV: a header row naming ``t, x, v, force`` and optionally
+    ``voltage`` (SI units, any order, case-insensitive; other columns are ignored),
+    then one row of numbers per sample.
+
+    Returns
+    -------
+    dict of str -> ndarray
+        ``t, x, v, force`` and ``voltage`` when the file has that column.
+
+    Raises
+    ------
+    ValueError
+        Empty file, a required column missing or repeated, a row of the wrong length,
+        a non-numeric or non-finite cell (its line and column named), fewer than
+        :data:`MIN_SAMPLES` data rows.
+    """
+    path = Path(path)
+    with open(path, newline="") as fh:
+        rows = [(i + 1, row) for i, row in enumerate(csv.reader(fh))
+                if any(cell.strip() for cell in row)]
+    if not rows:
+        raise ValueError(f"{path} is empty: expected a header row {','.join(CSV_COLUMNS)}"
+                         f"[,{','.join(CSV_OPTIONAL)}] and data rows")
+    header = rows[0][1]
+    columns = _columns(path, header)
+    data = {name: [] for name in columns}
+    for number, (line, row) in enumerate(rows[1:], start=1):
+        where = f"{path}, data row {number} (line {line})"
+        if len(row) != len(header):
+            raise ValueError(f"{where}: {len(row)} cells, the header has {len(header)}")
+        for name, j in columns.items():
+            cell = row[j].strip()
+            try:
+                value = float(cell)
+            except ValueError:
+                raise ValueError(f"{where}, column {name!r}: {cell!r} is not a number") from None
+            if not math.isfinite(value):
+                raise ValueError(f"{where}, column {name!r}: {cell!r} is not finite")
+            data[name].append(value)
+    count = len(rows) - 1
+    if count < MIN_SAMPLES:
+        raise ValueError(f"{path} has {count} data row(s); identification needs at least "
+                         f"{MIN_SAMPLES}")
+    return {name: np.array(values) for name, values in data.items()}
+
+
+def _columns(path: Path, header: list) -> dict:
+    """Column index of each wanted name in the CSV header (required ones checked)."""
+    names = [cell.strip().lower() for cell in header]
+    columns = {}
+    for name in CSV_COLUMNS + CSV_OPTIONAL:
+        where = [j for j, n in enumerate(names) if n == name]
+        if len(where) > 1:
+            raise ValueError(f"{path}: column {name!r} appears {len(where)} times in the header")
+        if where:
+            columns[name] = where[0]
+    missing = [n for n in CSV_COLUMNS if n not in columns]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(repr(n) for n in missing)} "
+                         f"(header: {','.join(c.strip() for c in header)}; expected "
+                         f"{','.join(CSV_COLUMNS)}[,{','.join(CSV_OPTIONAL)}])")
+    return columns
