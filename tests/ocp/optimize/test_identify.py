@@ -1,6 +1,7 @@
 """MR-damper identification: known parameters recovered from synthetic noisy loops (Bouc-Wen
 from the compiled hysteresis loops at three frequencies, Spencer from an independent
-compiled Radau IIA simulation with voltage steps), the input checks, the CSV reader."""
+compiled Radau IIA simulation with voltage steps), the guess's states on the NLP's own
+defects, the input checks, the CSV reader."""
 import csv
 import json
 
@@ -12,7 +13,11 @@ from models.dampers import BoucWen, BoucWenParams, Spencer, SpencerParams
 from ocp.codegen import build_cached, generated_source
 from ocp.sim.damper import hysteresis_loop
 from ocp.optimize.identify import (DEFAULT_FIXED, MIN_SAMPLES, IdentificationError, identify,
-                          identify_csv, load_csv)
+                                   identify_csv, load_csv)
+from ocp.optimize.identify.data import _records
+from ocp.optimize.identify.guess import _MODELS, _simulate
+from ocp.optimize.identify.transcription import (_Parametric, _scaled_defect, _stage_inputs,
+                                                 _state_scale)
 from ocp.integrators.implicit import radau_step
 
 #: Gaussian force noise of the synthetic records, as a fraction of the force RMS
@@ -56,7 +61,7 @@ def bw_loops():
 def test_bouc_wen_recovered_from_noisy_loops(bw_loops):
     """Three loops (3 000 samples), 1 % force noise, the default guess (the thesis
     parameters, 20-30 % off): measured errors α 0.32 %, c0 0.056 %, k0 0.19 %,
-    γ 0.19 %, β 0.85 %, x0 0.61 %; 10 iterations, 0.2 s in IPOPT + 0.2 s to build."""
+    γ 0.19 %, β 0.85 %, x0 0.61 % (cost: benchmarks/README.md)."""
     rng = np.random.default_rng(7)
     res = identify("bouc-wen", [lp["t"] for lp in bw_loops], [lp["x"] for lp in bw_loops],
                    [lp["v"] for lp in bw_loops], [_noisy(lp["force"], rng) for lp in bw_loops])
@@ -77,8 +82,8 @@ def test_bouc_wen_recovered_from_noisy_loops(bw_loops):
 
 def test_bouc_wen_noise_free_recovery_and_the_hessians_agree(bw_loops):
     """A noise-free loop from a guess 20-30 % off: the truth to the collocation error
-    (measured ≤ 2.0e-5 at dt = 0.4 ms); Gauss-Newton (10 iterations) and CasADi's exact
-    Hessian (9) reach the same optimum."""
+    (measured ≤ 2.0e-5 at dt = 0.4 ms); Gauss-Newton and CasADi's exact Hessian reach
+    the same optimum."""
     lp = bw_loops[1]
     guess = {"alpha": 70_000.0, "c0": 5_000.0, "k0": 2_500.0, "gamma": 1.0e6, "beta": 1.0e6,
              "x0": 0.038}
@@ -108,6 +113,26 @@ def test_substeps_for_coarse_samples_and_a_free_exponent():
     assert "n" in free_n.free
     assert free_n.params.n == pytest.approx(2.0, rel=2e-5)
     assert max(free_n.relative_errors(BW_TRUTH).values()) < 1e-3
+
+
+def test_the_guess_states_solve_the_nlps_own_defects(bw_loops):
+    """The guess's Newton solve and the NLP share one collocation residual: the simulated
+    stages zero the NLP's (scaled) defects on every interval, to Newton's tolerance."""
+    spec, m = _MODELS["bouc-wen"], 2
+    free = tuple(n for n in spec.parameter_names() if n not in DEFAULT_FIXED["bouc-wen"])
+    lp = bw_loops[1]
+    rec = _records(lp["t"], lp["x"], lp["v"], lp["force"], None, None)[0]
+    mdl = _Parametric(spec, BW_TRUTH, free)
+    stages, samples = _simulate(mdl, rec, m, mdl.vector(BW_TRUTH))
+    scale = _state_scale([(stages, samples)], mdl.nz, None)
+    K = stages.shape[2]
+    start = np.column_stack([samples[:, 0], stages[2][:, :-1]]) / scale[:, None]
+    Z = (stages / scale[None, :, None]).reshape(3 * mdl.nz, K)
+    xs, vs, us = _stage_inputs(rec, m)
+    d = _scaled_defect(mdl, scale).map(K)(start, Z, xs, vs, us[:1], rec.dt / m,
+                                          mdl.vector(BW_TRUTH))
+    assert np.max(np.abs(np.array(d))) < 1e-10  # measured 1.3e-11
+    assert np.max(np.abs(Z)) == pytest.approx(1.0)
 
 
 def test_ipopt_failure_is_an_identification_error(bw_loops):
@@ -162,8 +187,7 @@ def test_spencer_recovered_from_a_noisy_record_with_voltage_steps():
     """4 s at 1 kHz, 1 % force noise, the guess the thesis parameters scaled by seeded
     factors (here 0.78-1.20; c1b and the other fixed ones at the truth): measured errors
     αa 0.15 %, αb 0.47 %, c0a 0.10 %, c0b 1.4 %, c1a 0.03 %, k0 0.89 %, k1 7.1 %,
-    x0 7.0 %, γ 1.3 %, β 2.9 %; 14 iterations, 1.6 s in IPOPT + 0.6 s to build, and a
-    few seconds to compile the reference simulation. Noise-free, the errors are
+    x0 7.0 %, γ 1.3 %, β 2.9 % (cost: benchmarks/README.md). Noise-free, the errors are
     ≤ 1.7e-3 (k1; the rest ≤ 2e-4) and the relative RMS 6.6e-5: the 1 ms collocation's
     own error."""
     truth = SpencerParams()
@@ -233,6 +257,12 @@ def _bad(kind):
         kw["hessian"] = "bfgs"
     elif kind == "max-iter":
         kw["max_iter"] = 0
+    elif kind == "substeps":
+        kw["substeps"] = 1.5
+    elif kind == "tol":
+        kw["tol"] = -1e-9
+    elif kind == "refine":
+        kw["refine_initial"] = "yes"
     elif kind == "records":
         args[1:] = [[t, t], [x, x], [v], [f, f]]
     elif kind == "no-motion":
@@ -260,6 +290,9 @@ def _bad(kind):
     ("initial-zero", "initial k0 is 0"),
     ("hessian", "hessian must be one of"),
     ("max-iter", "max_iter must be a positive integer"),
+    ("substeps", "substeps must be a positive integer"),
+    ("tol", "tol must be positive"),
+    ("refine", "refine_initial must be True or False"),
     ("records", "v must be a list of 2 arrays"),
     ("no-motion", "never moves"),
     ("no-force", "force is zero throughout"),
