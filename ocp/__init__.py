@@ -13,8 +13,9 @@ The layers, bottom-up (each imports only from those below it):
 from ocp.codegen import build, cache_directory
 from ocp.integrators import get_integrator, integrator_names
 from ocp.optimize import (BoundError, BoundResult, IdentificationError, IdentificationResult,
-                          TuningResult, clairvoyant_bound, damping_schedule, identify,
-                          identify_csv, replay, tune_fuzzy)
+                          TuningResult, clairvoyant_bound, damping_schedule, identify_csv,
+                          replay, tune_fuzzy)
+from ocp.optimize.identify import identify
 from ocp.sim import (MR_SUBSTEP, SimulationError, SimulationResult, compute_metrics,
                      hysteresis_loop, ride_cost_of, scipy_replay, simulate, track_force)
 from ocp.studies import compare, comparison_table, gain_fraction, lag_study, reproduce
