@@ -242,8 +242,10 @@ class Vehicle(ABC):
         return e
 
     def equilibrium(self, w: float) -> np.ndarray:
-        """Static equilibrium [SI state] on a road at height ``w`` [m]: ``A x + L w = 0``."""
-        return self.road_equilibrium * float(w)
+        """Static equilibrium [SI state] on a road at height ``w`` [m]: ``A x + L w = 0``
+        (``= e·w``, solved for this ``w``)."""
+        lin = self.linear
+        return np.linalg.solve(lin.A, -lin.L[:, 0] * float(w))
 
     @property
     def output_labels(self) -> list:
