@@ -15,10 +15,11 @@ import casadi as ca
 import numpy as np
 import scipy
 
-from ocp.codegen import find_compiler
+from ocp.codegen import build_cached, find_compiler, generated_source
+from ocp.sim.assembly import horizon_function
 
-__all__ = ["log", "timed", "machine_facts", "add_repeat_arguments", "scipy_repeats",
-           "write_json"]
+__all__ = ["log", "timed", "interleaved", "machine_facts", "add_repeat_arguments",
+           "scipy_repeats", "write_json", "horizon_key", "build_horizon", "table"]
 
 
 def log(msg: str) -> None:
@@ -36,6 +37,47 @@ def timed(fn, repeats: int):
         out = fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times), times, out
+
+
+def interleaved(tasks: dict, repeats: int, done: dict | None = None) -> dict:
+    """Time every task ``repeats`` times, round robin (so a burst of machine load hits
+    them alike): ``{key: (median [s], times, last result)}``. ``done`` holds times
+    already measured (they count as repeats)."""
+    times = {k: list((done or {}).get(k, [])) for k in tasks}
+    last = {}
+    for _ in range(repeats):
+        for key, fn in tasks.items():
+            if len(times[key]) >= repeats:
+                continue
+            gc.collect()
+            start = time.perf_counter()
+            last[key] = fn()
+            times[key].append(time.perf_counter() - start)
+    return {k: (statistics.median(times[k]), times[k], last.get(k)) for k in tasks}
+
+
+def horizon_key(step, n: int) -> bytes:
+    """The cache key material ``ocp.sim.simulate._run_horizon`` uses (same library)."""
+    return generated_source(step) + f"\nhorizon_function(step, {n})".encode()
+
+
+def build_horizon(step, n: int, **opts):
+    """The whole-horizon function built as ``ocp.sim.simulate._run_horizon`` builds it
+    (``closed_loop_step`` → ``horizon_function`` → ``build_cached``): the same cached
+    library ``simulate`` calls. Its ``function(x0, c0, a0, W0, W1)`` returns
+    ``(X, C, A, Y, U, Ud, Command)``."""
+    return build_cached("closed_loop", horizon_key(step, n), lambda: horizon_function(step, n),
+                        **opts)
+
+
+def table(head, rows, out=print) -> None:
+    """A plain left-aligned text table."""
+    rows = [[str(c) for c in r] for r in rows]
+    widths = [max(len(str(r[i])) for r in [head, *rows]) for i in range(len(head))]
+    out("  ".join(str(c).ljust(w) for c, w in zip(head, widths)).rstrip())
+    out("  ".join("-" * w for w in widths))
+    for r in rows:
+        out("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
 
 
 def machine_facts() -> dict:

@@ -17,13 +17,17 @@ Timed (``time.perf_counter``, median of repeats, all in this one process):
 
 * ours, exact ZOH/FOH and RK4: ``simulate(...)`` end to end (road sampling, loop
   assembly, cache lookup, run, metrics) and the bare compiled whole-horizon call
-  ``b.function(x0, c0, a0, W0, W1)`` (``a0`` empty: ideal actuators) (built once as ``ocp.sim.simulate._run_horizon`` does);
-  the CasADi VM (``backend="vm"``) for context;
+  ``b.function(x0, c0, a0, W0, W1)`` (``a0`` empty: ideal actuators), built once as
+  ``ocp.sim.simulate._run_horizon`` does; the CasADi VM (``backend="vm"``) for context;
+* ``scipy.signal.lsim(..., interp=True)``: the exact solution of this linear system
+  for a first-order-hold input — the same discretisation as our zoh, so the strongest
+  peer for the passive linear car; its states are compared with ours (expected ~1e-15);
 * scipy ``solve_ivp`` LSODA and RK45 (``t_eval`` = the 1 ms grid), with and without
   ``max_step = dt``, swept over rtol = 1e-3 … 1e-10 (atol = rtol·1e-3); for each of our
   integrators the loosest rtol whose x_s error is ≤ ours is timed (or, if none reaches
   it, the most accurate one), and ratio = scipy time / our time; for context also RK45
-  with its steps put on the sample grid by hand (``first_step = max_step = dt``).
+  with its steps put on the sample grid by hand (``first_step = max_step = dt``)
+  (the sweep lives in ``benchmarks/_ode_sweep.py``).
 
 Timed runs are interleaved round robin so that load bursts on a shared machine hit
 every variant alike.
@@ -34,32 +38,31 @@ semiactive cache).
 """
 from __future__ import annotations
 
-import argparse
-import gc
-import statistics
-import time
-import timeit
+import sys
 
-import numpy as np
-from scipy.integrate import solve_ivp
+sys.dont_write_bytecode = True  # write nothing into the checkout (no __pycache__)
 
-from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, timed,
-                     write_json)
-from controllers import Passive
-from models.roads import ISO8608Road
-from models.vehicles import QuarterCar
-from ocp.sim.assembly import closed_loop_step, horizon_function
-from ocp.codegen import build_cached, generated_source
+import argparse  # noqa: E402
+import time  # noqa: E402
+import timeit  # noqa: E402
 
-from ocp.integrators import get_integrator
-from ocp.sim.metrics import compute_metrics
-from ocp.sim.simulate import simulate
+import numpy as np  # noqa: E402
+from scipy import signal  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+
+from _ode_sweep import run_scipy  # noqa: E402
+from _common import (add_repeat_arguments, build_horizon, horizon_key, interleaved, log,  # noqa: E402
+                     machine_facts, scipy_repeats, timed, write_json)
+from controllers import Passive  # noqa: E402
+from models.roads import ISO8608Road  # noqa: E402
+from models.vehicles import QuarterCar  # noqa: E402
+from ocp import simulate  # noqa: E402
+from ocp.integrators import get_integrator  # noqa: E402
+from ocp.sim.assembly import closed_loop_step, horizon_function  # noqa: E402
+from ocp.sim.metrics import compute_metrics  # noqa: E402
 
 DURATION, DT = 10.0, 1e-3
-RTOLS = tuple(10.0 ** -k for k in range(3, 11))  # 1e-3 … 1e-10
-ATOL_FACTOR = 1e-3  # atol = rtol · 1e-3 (states are ~1e-2 m, ~1e-1 m/s)
 REF = dict(method="DOP853", rtol=1e-12, atol=1e-14, max_step=DT)
-SCIPY_METHODS = ("LSODA", "RK45")
 
 
 class Problem:
@@ -70,10 +73,10 @@ class Problem:
         self.road = ISO8608Road("C", speed=20.0, seed=0)
         self.n = int(round(DURATION / DT))
         self.t = np.arange(self.n + 1) * DT  # t_0 … t_N (the loop integrates to t_N)
-        self.w = np.asarray(self.road.sample(self.t), dtype=float)
+        self.w = np.array(self.road.samples(DT, self.n))  # the samples simulate() uses
         lin = self.car.linear
         self.A, self.Lv = np.ascontiguousarray(lin.A), lin.L[:, 0].copy()
-        self.x0 = np.linalg.solve(self.A, -self.Lv * self.w[0])  # as simulate's default
+        self.x0 = self.car.equilibrium(self.w[0])  # as simulate's default
         # the road as a first-order hold, evaluated in O(1) per call (no search)
         w_list, slope = self.w[:-1].tolist(), (np.diff(self.w) / DT).tolist()
         A, Lv, n, inv_dt = self.A, self.Lv, self.n, 1.0 / DT
@@ -150,7 +153,7 @@ def run_ours(prob: Problem, errors: Errors, repeats: int) -> tuple[list, dict]:
                          first_call_s=info[integ, backend]["first"],
                          cache_hit=r0.info["cache_hit"]))
         med, times, out = results[integ, backend, "bare"]
-        X, _, Y, _, _ = (np.array(m, dtype=float) for m in out)
+        X, _, _, Y, _, _, _ = (np.array(m, dtype=float) for m in out)
         x = np.vstack([prob.x0[None, :], X[:, :-1].T])
         if not (np.array_equal(x, r.x) and np.array_equal(Y[0], r.outputs["body_acc"])):
             log(f"WARNING: bare call and simulate() differ ({integ}, {b.backend})")
@@ -160,44 +163,34 @@ def run_ours(prob: Problem, errors: Errors, repeats: int) -> tuple[list, dict]:
                          integrator=integ, backend=b.backend, requested=backend, kind="bare",
                          err_xs=e_xs, err_acc=e_acc, median_s=med, times_s=times))
         states[integ, b.backend] = x
+        if (integ, backend) == ("zoh", "auto"):
+            info["x_next"] = X.T  # x_1 … x_N of the exact discretisation
     c, v = states.get(("zoh", "c")), states.get(("zoh", "vm"))
     extra = {"c_equals_vm_bitwise": None if c is None or v is None
              else bool(np.array_equal(c, v))}
     extra["breakdown"] = simulate_breakdown(prob, repeats)
+    extra["x_next"] = info["x_next"]
     return rows, extra
 
 
-def interleaved(tasks: dict, repeats: int, done: dict | None = None) -> dict:
-    """Time every task ``repeats`` times, round robin (so a burst of machine load hits
-    them alike): ``{key: (median [s], times, last result)}``. ``done`` holds times
-    already measured (they count as repeats)."""
-    times = {k: list((done or {}).get(k, [])) for k in tasks}
-    last = {}
-    for _ in range(repeats):
-        for key, fn in tasks.items():
-            if len(times[key]) >= repeats:
-                continue
-            gc.collect()
-            start = time.perf_counter()
-            last[key] = fn()
-            times[key].append(time.perf_counter() - start)
-    return {k: (statistics.median(times[k]), times[k], last.get(k)) for k in tasks}
+def run_lsim(prob: Problem, errors: Errors, x_next: np.ndarray, repeats: int) -> dict:
+    """``scipy.signal.lsim`` with ``interp=True`` (first-order hold of the road): the exact
+    solution of this linear system for the sampled road, the same discretisation as our
+    zoh. The ``StateSpace`` is made once, outside the timed call."""
+    C = np.vstack([np.eye(4), prob.A[1:2]])  # states and body acceleration (force 0)
+    system = signal.StateSpace(prob.A, prob.Lv[:, None], C, np.zeros((5, 1)))
+    med, times, (_, yout, xout) = timed(
+        lambda: signal.lsim(system, prob.w, prob.t, X0=prob.x0, interp=True), repeats)
+    e_xs, e_acc = errors(xout[:, 0], yout[:, 4])
+    diff = np.abs(xout[1:] - x_next)  # x_1 … x_N against our compiled zoh call
+    return dict(median_s=med, times_s=times, err_xs=e_xs, err_acc=e_acc,
+                max_abs_diff=float(diff.max()),
+                max_rel_diff=float(np.max(diff.max(axis=0) / np.abs(x_next).max(axis=0))))
 
 
 def control_law(prob: Problem):
     """``controller.law`` as simulate() calls it."""
     return prob.controller.law(prob.car, DT, prob.car.default_actuators())
-
-
-def horizon_key(step, n: int) -> bytes:
-    """The cache key material ``ocp.sim.simulate._run_horizon`` uses (same library)."""
-    return generated_source(step) + f"\nhorizon_function(step, {n})".encode()
-
-
-def build_horizon(step, n: int, **opts):
-    """Build the whole-horizon function as ``ocp.sim.simulate._run_horizon`` does."""
-    return build_cached("closed_loop", horizon_key(step, n), lambda: horizon_function(step, n),
-                        **opts)
 
 
 def simulate_breakdown(prob: Problem, repeats: int) -> dict:
@@ -206,8 +199,10 @@ def simulate_breakdown(prob: Problem, repeats: int) -> dict:
     step = closed_loop_step(prob.car, prob.car.default_actuators(), law, get_integrator("zoh"),
                             DT)
     parts = {}
-    parts["road.sample (10 001 samples, 2000 harmonics)"] = timed(
+    parts["road.sample, 10 001 samples (a new road: no cache)"] = timed(
         lambda: prob.road.sample(prob.t), repeats)[0]
+    parts["road.samples (the same road again: cache hit)"] = timed(
+        lambda: prob.road.samples(DT, prob.n), repeats)[0]
     parts["plant/law/closed_loop_step assembly (incl. expm)"] = timed(
         lambda: closed_loop_step(prob.car, prob.car.default_actuators(),
                                  control_law(prob), get_integrator("zoh"), DT),
@@ -224,72 +219,6 @@ def simulate_breakdown(prob: Problem, repeats: int) -> dict:
     parts["compute_metrics"] = timed(
         lambda: compute_metrics(prob.car, r.outputs, r.u, DT), repeats)[0]
     return parts
-
-
-def run_scipy(prob: Problem, errors: Errors, targets: dict, scipy_repeats: int):
-    """Sweep rtol for LSODA/RK45 × (no max_step, max_step=dt); time the matched runs."""
-    sweep, matched = [], []
-    for method in SCIPY_METHODS:
-        for max_step in (np.inf, DT):
-            ms_label = "max_step=dt" if max_step == DT else "no max_step"
-            runs = []
-            for rtol in RTOLS:
-                kw = dict(method=method, rtol=rtol, atol=rtol * ATOL_FACTOR, max_step=max_step)
-                if method == "LSODA":
-                    kw["jac"] = prob.jac
-                gc.collect()
-                start = time.perf_counter()
-                sol = prob.solve(**kw)
-                elapsed = time.perf_counter() - start
-                if sol.status == 0 and sol.y.shape[1] == prob.t.size:
-                    e_xs, e_acc = errors(sol.y[0], prob.body_acc(sol.y))
-                else:
-                    e_xs = e_acc = float("nan")
-                run = dict(method=method, max_step=ms_label, rtol=rtol, atol=kw["atol"],
-                           err_xs=e_xs, err_acc=e_acc, time_s=elapsed, nfev=int(sol.nfev),
-                           status=int(sol.status), kw=kw)
-                runs.append(run)
-                sweep.append(run)
-                log(f"  {method:5s} {ms_label:11s} rtol={rtol:.0e}: err x_s {e_xs:.2e}, "
-                    f"{elapsed * 1e3:8.1f} ms, nfev {sol.nfev}")
-            for integ, target in targets.items():
-                ok = [r for r in runs if r["err_xs"] <= target]  # runs are loose -> tight
-                if ok:
-                    pick, reached = ok[0], True
-                else:
-                    finite = [r for r in runs if np.isfinite(r["err_xs"])]
-                    pick, reached = min(finite, key=lambda r: r["err_xs"]), False
-                # the error is not monotone in rtol (see the README): say whether every
-                # tighter tolerance of the sweep also meets the target
-                i = runs.index(pick)
-                robust = reached and all(r["err_xs"] <= target for r in runs[i:])
-                matched.append(dict(integrator=integ, target=target, reached=reached,
-                                    robust=robust, run=pick))
-    # context: RK45 with its steps put on the road's sample grid by hand (first_step =
-    # max_step = dt): a fixed-step Dormand-Prince 5(4) that never straddles a road kink
-    kw = dict(method="RK45", rtol=1e-3, atol=1e-6, max_step=DT, first_step=DT)
-    gc.collect()
-    start = time.perf_counter()
-    sol = prob.solve(**kw)
-    elapsed = time.perf_counter() - start
-    e_xs, e_acc = errors(sol.y[0], prob.body_acc(sol.y))
-    aligned = dict(method="RK45", max_step="first_step=max_step=dt", rtol=kw["rtol"],
-                   atol=kw["atol"], err_xs=e_xs, err_acc=e_acc, time_s=elapsed,
-                   nfev=int(sol.nfev), status=int(sol.status), kw=kw)
-    log(f"  RK45  aligned     rtol=1e-03: err x_s {e_xs:.2e}, {elapsed * 1e3:8.1f} ms, "
-        f"nfev {sol.nfev}")
-    for integ, target in targets.items():
-        matched.append(dict(integrator=integ, target=target, reached=e_xs <= target,
-                            robust=None, run=aligned, context=True))
-    # time each picked configuration (round robin); the sweep run counts as the first repeat
-    picked = {id(m["run"]): m["run"] for m in matched}
-    for run in picked.values():
-        log(f"  timing {run['method']} {run['max_step']} rtol={run['rtol']:.0e}")
-    timing = interleaved({k: (lambda kw=run["kw"]: prob.solve(**kw)) for k, run in picked.items()},
-                         scipy_repeats, done={k: [run["time_s"]] for k, run in picked.items()})
-    for m in matched:
-        m["median_s"], m["times_s"], _ = timing[id(m["run"])]
-    return sweep, matched
 
 
 def fmt_ms(s):
@@ -322,11 +251,13 @@ def main(argv=None) -> int:
 
     log(f"ours ({args.repeats} repeats) ...")
     ours, extra = run_ours(prob, errors, args.repeats)
+    log(f"scipy.signal.lsim interp=True ({args.repeats} repeats) ...")
+    lsim = run_lsim(prob, errors, extra.pop("x_next"), args.repeats)
     targets = {integ: next(r["err_xs"] for r in ours
                            if r["integrator"] == integ and r["kind"] == "bare")
                for integ in ("zoh", "rk4")}
     log("scipy sweep (one run per tolerance) ...")
-    sweep, matched = run_scipy(prob, errors, targets, n_scipy)
+    sweep, matched = run_scipy(prob, errors, targets, n_scipy, DT)
     n = prob.n
     rhs_us = min(timeit.repeat(lambda: prob.rhs(4.2e-3 * 1001.3, prob.x0), number=20_000,
                                repeat=5)) / 20_000 * 1e6
@@ -364,6 +295,10 @@ def main(argv=None) -> int:
         print(f"{'ours ' + r['method']:<24} {r['settings']:<38} {r['err_xs']:9.1e} "
               f"{r['err_acc']:9.1e} {fmt_ms(r['median_s'])} {n / r['median_s']:10.3g} "
               f"{'':>8} {'':>9} {'':>10}")
+    rs, rb = ratio_pair("zoh", lsim["median_s"])
+    print(f"{'scipy signal.lsim':<24} {'interp=True (FOH), exact':<38} {lsim['err_xs']:9.1e} "
+          f"{lsim['err_acc']:9.1e} {fmt_ms(lsim['median_s'])} {n / lsim['median_s']:10.3g} "
+          f"{'':>8} {rs:>9} {rb:>10}  (ratio vs our zoh)")
     for integ in ("zoh", "rk4"):
         print(f"-- scipy at our {integ} accuracy (err x_s <= {targets[integ]:.1e}); ratio = "
               f"scipy time / our {integ} time (simulate(), compiled call)")
@@ -386,6 +321,9 @@ def main(argv=None) -> int:
                   f"{run['err_acc']:9.1e} {fmt_ms(m['median_s'])} "
                   f"{n / m['median_s']:10.3g} {run['nfev']:8d} {rs:>9} {rb:>10}{note}")
 
+    print(f"\nscipy.signal.lsim (interp=True) vs our compiled zoh call, states x_1 … x_N: "
+          f"max |diff| = {lsim['max_abs_diff']:.1e} (m, m/s), max per-state relative "
+          f"{lsim['max_rel_diff']:.1e}: the same discretisation, computed independently")
     print("\nscipy sweep (one run each, atol = rtol*1e-3):")
     print(f"{'method':<6} {'max_step':<12} {'rtol':>7} {'err x_s':>9} {'err acc':>9} "
           f"{'ms':>9} {'nfev':>8}")
@@ -411,7 +349,7 @@ def main(argv=None) -> int:
         out = dict(facts=facts, scenario=dict(road=prob.road.describe(), duration=DURATION,
                                               dt=DT, samples=n),
                    reference=dict(REF, nfev=int(ref.nfev), seconds=ref_s, check=ref_check),
-                   ours=ours, targets=targets, sweep=sweep, rhs_us=rhs_us,
+                   ours=ours, lsim=lsim, targets=targets, sweep=sweep, rhs_us=rhs_us,
                    matched=[dict({k: v for k, v in m.items() if k != "run"},
                                  method=m["run"]["method"], max_step=m["run"]["max_step"],
                                  rtol=m["run"]["rtol"], atol=m["run"]["atol"],
