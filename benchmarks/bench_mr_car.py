@@ -46,7 +46,7 @@ from _common import (add_repeat_arguments, log, machine_facts, scipy_repeats, ti
 from models.roads import ISO8608Road
 from ocp.factory import make_controller, make_vehicle
 from ocp.sim.reference import scipy_replay
-from ocp.sim.simulate import simulate
+from ocp import simulate
 
 RTOLS = tuple(10.0 ** (-k / 2) for k in range(6, 23))  # 1e-3, 3.2e-4, …, 1e-11
 ATOL_FACTOR = 1e-3
@@ -114,7 +114,8 @@ def main(argv=None) -> int:
     print(f"# machine: {facts['cpu']}, {facts['cpus_usable']} usable cores, load "
           f"{facts['load_average']}, {facts['compiler']}")
     print(f"ours: simulate() median {t_sim * 1e3:.1f} ms, compiled call median "
-          f"{t_call * 1e3:.1f} ms = {n / t_call / 1e3:.0f} k samples/s, {n * m / t_call / 1e6:.2f} M integrator steps/s")
+          f"{t_call * 1e3:.1f} ms = {n / t_call / 1e3:.0f} k samples/s, "
+          f"{n * m / t_call / 1e6:.2f} M integrator steps/s")
     print(f"ours vs scipy Radau rtol 1e-11 (replay {ref.seconds:.1f} s): state error "
           f"{ours_err[0]:.2e}, force error {ours_err[1]:.2e}")
     print("\n| LSODA rtol | time [s] | nfev | state error | force error |")
