@@ -50,9 +50,9 @@ import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
+from _common import (add_repeat_arguments, build_horizon, horizon_key,  # noqa: E402
+                     interleaved, log, machine_facts, scipy_repeats, timed, write_json)
 from _ode_sweep import run_scipy  # noqa: E402
-from _common import (add_repeat_arguments, build_horizon, horizon_key, interleaved, log,  # noqa: E402
-                     machine_facts, scipy_repeats, timed, write_json)
 from controllers import Passive  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402

@@ -225,7 +225,8 @@ def main(argv=None) -> int:
         R = args.roads
         bt = res[f"[{R} roads] numba prange, {THREADS} threads"][0]
         om = res[f"[{R} roads] ours: map(R, 'thread', {THREADS}), Function.buffer"][0]
-        print(f"=> WE ARE SLOWER THAN NUMBA: our compiled call as simulate() makes it takes "
+        verdict = "WE ARE SLOWER THAN NUMBA" if call > nb else "we are faster than numba"
+        print(f"=> {verdict}: our compiled call as simulate() makes it takes "
               f"{call / nb:.0f}× the numba loop; the same C called zero-copy "
               f"{res[BUFFER][0] / nb:.1f}×; over {R} roads our threaded map takes "
               f"{om / bt:.1f}× numba's prange. simulate() end to end: "
