@@ -13,8 +13,8 @@ The layers, bottom-up (each imports only from those below it):
 from ocp.codegen import build, cache_directory
 from ocp.integrators import get_integrator, integrator_names
 from ocp.optimize import (BoundError, BoundResult, IdentificationError, IdentificationResult,
-                          TuningResult, clairvoyant_bound, damping_schedule, identify_csv,
-                          replay, tune_fuzzy)
+                          MultiStartBound, TuningResult, bound_from_starts, clairvoyant_bound,
+                          damping_schedule, identify_csv, replay, tune_fuzzy)
 from ocp.optimize.identify import identify
 from ocp.sim import (MR_SUBSTEP, SimulationError, SimulationResult, compute_metrics,
                      hysteresis_loop, ride_cost_of, scipy_replay, simulate, track_force)
@@ -22,7 +22,7 @@ from ocp.studies import compare, comparison_table, gain_fraction, lag_study, rep
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "MR_SUBSTEP", "compute_metrics",
            "ride_cost_of", "hysteresis_loop", "track_force", "scipy_replay",
-           "clairvoyant_bound", "BoundResult", "BoundError", "damping_schedule", "replay",
+           "clairvoyant_bound", "bound_from_starts", "MultiStartBound", "BoundResult", "BoundError", "damping_schedule", "replay",
            "tune_fuzzy", "TuningResult", "identify", "identify_csv", "IdentificationResult",
            "IdentificationError", "compare", "comparison_table", "gain_fraction", "lag_study",
            "reproduce", "build", "cache_directory", "get_integrator", "integrator_names"]

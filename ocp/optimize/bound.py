@@ -41,8 +41,8 @@ from ocp.sim.metrics import ride_cost_of
 from ocp.sim.result import SimulationResult
 from ocp.sim.simulate import simulate
 
-__all__ = ["HESSIANS", "STARTS", "BoundError", "BoundResult", "clairvoyant_bound",
-           "damping_schedule", "replay"]
+__all__ = ["HESSIANS", "STARTS", "BoundError", "BoundResult", "MultiStartBound",
+           "clairvoyant_bound", "bound_from_starts", "damping_schedule", "replay"]
 
 #: choices of ``hessian``: IPOPT's ``hessian_approximation``
 HESSIANS = ("exact", "limited-memory")
@@ -267,6 +267,76 @@ def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,
     return BoundResult(result=result, b=b_opt, x_final=x_opt[-1], status=status,
                        objective=value, road=road, vehicle=vehicle, actuators=actuators,
                        cost=cost)
+
+
+@dataclass(frozen=True)
+class MultiStartBound:
+    """The bound solved from several starts: the best schedule found, and the spread.
+
+    Attributes
+    ----------
+    best : BoundResult
+        The lowest objective found.
+    results : dict of str -> BoundResult
+        Every start that IPOPT solved, by label.
+    failures : dict of str -> str
+        Starts IPOPT did not solve, with its message.
+    """
+
+    best: BoundResult
+    results: dict
+    failures: dict
+
+    @property
+    def objectives(self) -> dict:
+        """``{start: objective}`` of every solved start."""
+        return {k: r.objective for k, r in self.results.items()}
+
+    @property
+    def spread(self) -> float:
+        """``(worst − best)/best`` over the solved starts: how far apart the local optima
+        the starts led to are (0 when they all agree)."""
+        values = list(self.objectives.values())
+        return (max(values) - min(values)) / min(values)
+
+
+def bound_from_starts(road=None, vehicle=None, *, starts=STARTS, random_starts: int = 0,
+                      seed: int = 0, **options) -> MultiStartBound:
+    """:func:`clairvoyant_bound` from every start of ``starts`` (names of :data:`STARTS`,
+    or ``label -> (N, nu)`` damping schedules in a dict) and ``random_starts`` schedules
+    uniform on ``[b_min, b_max]`` (``numpy.random.default_rng(seed)``); ``options`` go to
+    :func:`clairvoyant_bound`. The program is nonconvex: each start finds a local optimum,
+    the best of which is the best schedule found — an upper estimate of the global bound.
+
+    Raises
+    ------
+    BoundError
+        When IPOPT solves none of the starts.
+    """
+    random_starts = int(random_starts)
+    if random_starts < 0:
+        raise ValueError(f"random_starts must be >= 0, got {random_starts}")
+    named = dict(starts) if isinstance(starts, dict) else {s: s for s in starts}
+    if random_starts:
+        vehicle = vehicle if vehicle is not None else QuarterCar()
+        acts = tuple(options.get("actuators") or vehicle.default_actuators())
+        n = int(round(options.get("duration", 10.0) / options.get("dt", 2e-3)))
+        rng = np.random.default_rng(seed)
+        lo, hi = [a.b_min for a in acts], [a.b_max for a in acts]
+        named.update({f"random {i}": rng.uniform(lo, hi, (n, len(acts)))
+                      for i in range(random_starts)})
+    if not named:
+        raise ValueError("give at least one start")
+    results, failures = {}, {}
+    for label, start in named.items():
+        try:
+            results[label] = clairvoyant_bound(road, vehicle, start=start, **options)
+        except BoundError as exc:
+            failures[label] = str(exc)
+    if not results:
+        raise BoundError("IPOPT solved none of the starts: " + "; ".join(failures.values()))
+    best = min(results.values(), key=lambda r: r.objective)
+    return MultiStartBound(best=best, results=results, failures=failures)
 
 
 def replay(bound: BoundResult, *, cache_dir=None) -> SimulationResult:

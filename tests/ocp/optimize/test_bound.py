@@ -9,7 +9,7 @@ from models.actuators.ideal import SemiActiveActuator
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
 from controllers.scheduled import ScheduledDamping
-from ocp.optimize.bound import BoundError, BoundResult, clairvoyant_bound, replay
+from ocp.optimize.bound import BoundError, BoundResult, bound_from_starts, clairvoyant_bound, replay
 from ocp.sim.metrics import ride_cost_of
 from ocp.studies.compare import gain_fraction
 from ocp.sim.result import SimulationResult
@@ -201,3 +201,16 @@ def test_finer_discretisation_agrees():
                 "rms_weighted_acc"):
         assert coarse.metrics[key] == pytest.approx(fine.metrics[key], rel=FINER_DT_RTOL), key
     assert coarse.objective == pytest.approx(fine.objective, rel=FINER_DT_RTOL)
+
+
+def test_bound_from_starts_reports_the_best_and_the_spread():
+    multi = bound_from_starts(ROAD, QuarterCar(), starts=("lqr", "passive"), random_starts=1,
+                              duration=DURATION, dt=DT)
+    assert set(multi.results) == {"lqr", "passive", "random 0"} and not multi.failures
+    assert multi.best.objective == min(multi.objectives.values())
+    assert multi.spread == pytest.approx(
+        (max(multi.objectives.values()) - multi.best.objective) / multi.best.objective)
+    assert 0.0 <= multi.spread < LOCAL_OPTIMA_RTOL
+    assert multi.results["random 0"].info["warm_start"] == "given schedule"
+    with pytest.raises(ValueError, match="random_starts"):
+        bound_from_starts(ROAD, QuarterCar(), random_starts=-1)
