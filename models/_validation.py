@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import fields
 
 __all__ = ["check_finite", "check_positive", "check_nonnegative", "check_positive_int",
-           "check_choice", "check_bool", "check_fields"]
+           "check_choice", "check_bool", "check_fields", "available_memory", "format_bytes",
+           "check_memory"]
 
 
 def check_finite(name: str, value: float) -> float:
@@ -81,3 +83,54 @@ def check_fields(obj, positive=(), nonnegative=()) -> None:
         else:
             value = check_finite(f.name, value)
         object.__setattr__(obj, f.name, value)
+
+
+#: where Linux reports the memory left to allocate, and a cgroup v2 limit on it
+_MEMINFO = "/proc/meminfo"
+_CGROUP = "/sys/fs/cgroup"
+
+
+def available_memory() -> int | None:
+    """Bytes this process can still allocate, or None where that is unknown.
+
+    Linux: ``MemAvailable`` of ``/proc/meminfo``, capped by the headroom of a cgroup v2
+    memory limit (a container's); elsewhere ``os.sysconf`` (available, else total
+    physical pages).
+    """
+    found = []
+    try:
+        with open(_MEMINFO) as fh:
+            found += [int(line.split()[1]) * 1024 for line in fh
+                      if line.startswith("MemAvailable:")]
+        with open(f"{_CGROUP}/memory.max") as fh, open(f"{_CGROUP}/memory.current") as cur:
+            limit = fh.read().strip()
+            if limit != "max":
+                found.append(max(0, int(limit) - int(cur.read())))
+    except (OSError, ValueError, IndexError):
+        pass
+    if not found:
+        for pages in ("SC_AVPHYS_PAGES", "SC_PHYS_PAGES"):
+            try:
+                found.append(os.sysconf(pages) * os.sysconf("SC_PAGE_SIZE"))
+                break
+            except (ValueError, OSError, AttributeError):
+                continue
+    return min(found) if found else None
+
+
+def format_bytes(n: float) -> str:
+    """``1536`` -> ``"1.5 KiB"``: a byte count in binary units, 3 significant digits."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(n) < 1024 or unit == "PiB":
+            return f"{n:.3g} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+
+
+def check_memory(what: str, needed: float, advice: str = "") -> None:
+    """Raise ``ValueError`` (one line: how much ``what`` needs, how much there is) if
+    ``needed`` bytes exceed :func:`available_memory`; do nothing where it is unknown."""
+    available = available_memory()
+    if available is not None and needed > available:
+        raise ValueError(f"{what} needs about {format_bytes(needed)} of memory, but only "
+                         f"{format_bytes(available)} is available"
+                         + (f"; {advice}" if advice else ""))
