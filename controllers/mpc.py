@@ -43,11 +43,25 @@ from scipy.linalg import solve_discrete_are
 
 from controllers.base import NumericController
 from controllers.ride_cost import WEIGHTINGS, RideCost, wk_augmented
-from models._validation import check_choice
+from models._validation import check_choice, check_memory
 
 __all__ = ["MPCSettings", "MPC", "condensed_prediction"]
 
 _FORCE_SCALE = 1e3  # N per QP unit: decision variables are forces in kN
+
+
+def _start_bytes(n: int, nxa: int, nu: int) -> int:
+    """Peak bytes of :meth:`MPC.start` for horizon ``n``, ``nxa`` prediction states.
+
+    Counted at the OSQP setup, where all of these are alive (doubles): the stacks Sx, Su,
+    Sw, ``(n+1)·nxa·(nxa + n·nu + n + 1)``; H, its scaled copy, its upper triangle and
+    Vu, ``4·m²`` with ``m = n·nu``; Fx|Fw, G and V, ``3·m·(nxa + n + 1)``; the triangle in
+    CSC and OSQP's copy, KKT matrix and factor, ``4·m²`` (measured 3.3–3.8·m² on the
+    quarter car, the seat model and with Wk). The total is within 5 % of the peak
+    resident memory measured for N = 250…2000.
+    """
+    m, d = n * nu, nxa + n + 1
+    return 8 * ((n + 1) * nxa * (nxa + m + n + 1) + 8 * m * m + 3 * m * d)
 
 
 @dataclass(frozen=True)
@@ -159,10 +173,18 @@ class MPC(NumericController):
             Cv = np.hstack([Cv, np.zeros((vehicle.nu, nf))])
         return phi, bd, l0, l1, Cz, Dz, Ez, e, Cv
 
+    def memory_bytes(self, vehicle, dt: float) -> int:
+        """Peak bytes :meth:`start` allocates: the dense condensed QP grows with the
+        horizon squared (see :func:`_start_bytes`)."""
+        nxa = self._prediction_model(vehicle, dt)[0].shape[0]
+        return _start_bytes(self.settings.horizon, nxa, vehicle.nu)
+
     def start(self, vehicle, dt: float, actuators: tuple, road_samples: np.ndarray) -> None:
         s, cost = self.settings, self.settings.cost
         n, nu = s.horizon, vehicle.nu
         phi, bd, l0, l1, Cz, Dz, Ez, e, Cv = self._prediction_model(vehicle, dt)
+        check_memory(f"{self.label}'s condensed QP", _start_bytes(n, phi.shape[0], nu),
+                     "shorten the horizon (the matrices grow with its square)")
         W, R = cost.W, cost.R(nu)
         # terminal cost: discrete Riccati of the same stage cost (with its cross term)
         Q, S, Rr = Cz.T @ W @ Cz, Cz.T @ W @ Dz, Dz.T @ W @ Dz + R
