@@ -5,11 +5,21 @@ the system C compiler into a shared library and loads it back (``casadi.external
 The library is stored in a per-user cache directory under a key that hashes the
 generated source (a deterministic image of the expression graph), the compiler's
 identity, the flags and the CasADi version (:func:`build_cached` takes the content to
-hash explicitly, so a long-horizon graph is not even built on a cache hit): an unchanged model is never rebuilt and a
-changed one never reuses a stale binary. Nothing is written to the working directory.
+hash explicitly, so a long-horizon graph is not even built on a cache hit): an unchanged
+model is never rebuilt and a changed one never reuses a stale binary. Nothing is written
+to the working directory.
 
 Without a C compiler (or if compilation fails) the function runs in the CasADi
 virtual machine instead, with a warning; the :class:`Build` says which backend ran.
+
+Each library is stored with the SHA-256 of its bytes (``<library>.sha256``). A cached
+library that does not match it (truncated, overwritten) or cannot be loaded (built
+for another ABI) is rebuilt once, with a ``RuntimeWarning`` naming the file: a truncated
+library must never reach the dynamic loader, which does not fail on it but crashes the
+process (SIGBUS). If the rebuilt library cannot be loaded either, :class:`BuildError`
+says so (the compiler makes libraries this process cannot load: a broken toolchain, not
+something to hide behind the slower VM).
+
 The flags keep IEEE semantics (``-ffp-contract=off``: no fused multiply-add) so the
 compiled result equals the virtual machine's bit for bit.
 """
@@ -17,8 +27,10 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 import warnings
@@ -29,12 +41,16 @@ from pathlib import Path
 import casadi as ca
 import platformdirs
 
-__all__ = ["Build", "build", "build_cached", "generated_source", "cache_directory", "find_compiler", "DEFAULT_FLAGS",
-           "CACHE_ENV"]
+__all__ = ["Build", "BuildError", "build", "build_cached", "generated_source", "cache_directory",
+           "find_compiler", "DEFAULT_FLAGS", "CACHE_ENV"]
 
 CACHE_ENV = "SEMIACTIVE_CACHE"
 DEFAULT_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
 _COMPILERS = ("cc", "gcc", "clang")
+
+
+class BuildError(RuntimeError):
+    """Generated code could not be compiled (``backend="c"``) or its library loaded."""
 
 
 @dataclass(frozen=True)
@@ -107,6 +123,74 @@ def _vm(f: ca.Function, start: float, note: str) -> Build:
     return Build(f, "vm", False, time.perf_counter() - start, None, note)
 
 
+class _Status:
+    """A one-line status on stderr while a library is built, erased afterwards; only
+    when ``enabled`` and stderr is a terminal (never in a pipe or a log)."""
+
+    def __init__(self, message: str, enabled: bool):
+        stream = sys.stderr
+        self._stream = stream if enabled and getattr(stream, "isatty", lambda: False)() else None
+        self._message = message
+
+    def __enter__(self):
+        if self._stream is not None:
+            self._stream.write(f"{self._message}\u2026")
+            self._stream.flush()
+        return self
+
+    def __exit__(self, *exc):
+        if self._stream is not None:
+            self._stream.write("\r\x1b[K")  # back to the line's start, erase it
+            self._stream.flush()
+        return False
+
+
+def _load_error(exc: Exception, library: Path) -> str:
+    """The loader's reason in one line, out of CasADi's 30-line message."""
+    text = str(exc)
+    found = re.search(rf"Error code: {re.escape(str(library))}: (.*)", text)
+    if found:
+        return found.group(1).strip()
+    found = re.search(r"(Could not find any function/symbol[^.]*)", text)
+    if found:
+        return found.group(1).strip()
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else type(exc).__name__
+
+
+def _load(name: str, library: Path):
+    """``(function, None)`` from the library, or ``(None, reason)`` if it cannot be loaded."""
+    try:
+        return ca.external(name, str(library)), None
+    except RuntimeError as exc:
+        return None, _load_error(exc, library)
+
+
+def _checksum_path(library: Path) -> Path:
+    return library.with_name(library.name + ".sha256")
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _load_cached(name: str, library: Path):
+    """:func:`_load` of a cached library, after checking it is the file that was built:
+    the dynamic loader does not fail cleanly on a truncated library, it crashes the
+    process (SIGBUS), so a damaged file must never reach it."""
+    try:
+        expected = _checksum_path(library).read_text().strip()
+    except OSError:
+        return None, "has no checksum (written by an older version, or being replaced)"
+    try:
+        if _digest(library) != expected:
+            return None, "is damaged (truncated or overwritten: its checksum differs)"
+    except OSError as exc:
+        return None, f"cannot be read ({exc.strerror})"
+    compiled, reason = _load(name, library)
+    return compiled, None if compiled is not None else f"cannot be loaded ({reason})"
+
+
 def build(f: ca.Function, **options) -> Build:
     """Compile ``f`` to C and load it, reusing the cached library when nothing changed.
 
@@ -115,14 +199,15 @@ def build(f: ca.Function, **options) -> Build:
     f : casadi.Function
         Function to compile; its name names the library.
     **options
-        ``backend``, ``cache_dir``, ``compiler``, ``flags`` of :func:`build_cached`.
+        ``backend``, ``cache_dir``, ``compiler``, ``flags``, ``progress`` of
+        :func:`build_cached`.
     """
     return build_cached(f.name(), generated_source(f), lambda: f, **options)
 
 
 def build_cached(name: str, key_material: bytes, make, *, backend: str = "auto",
                  cache_dir=None, compiler: str | None = None,
-                 flags: tuple = DEFAULT_FLAGS) -> Build:
+                 flags: tuple = DEFAULT_FLAGS, progress: bool = False) -> Build:
     """Load the library keyed by ``key_material``, or build it from ``make()`` first.
 
     ``make`` is called only on a cache miss (or for the VM backend), so an expensive
@@ -147,6 +232,16 @@ def build_cached(name: str, key_material: bytes, make, *, backend: str = "auto",
         C compiler command; default the first of cc, gcc, clang on PATH.
     flags : tuple of str
         Compiler flags, part of the cache key.
+    progress : bool
+        While building (a cache miss), show a one-line status on stderr if it is a
+        terminal: the first build of a long horizon can take seconds.
+
+    Raises
+    ------
+    BuildError
+        ``backend="c"`` and no compiler or a failed compilation; or a library that
+        cannot be loaded even when freshly built (a cached one that cannot be loaded is
+        rebuilt once, with a ``RuntimeWarning`` naming it).
     """
     if backend not in ("auto", "c", "vm"):
         raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
@@ -158,15 +253,21 @@ def build_cached(name: str, key_material: bytes, make, *, backend: str = "auto",
     if cc is None:
         note = f"no C compiler found ({compiler or ', '.join(_COMPILERS)})"
         if backend == "c":
-            raise RuntimeError(note)
+            raise BuildError(note)
         return _vm(make(), start, note)
     root = cache_directory(cache_dir)
     key = hashlib.sha256(b"\0".join([
         name.encode(), key_material, _compiler_identity(cc).encode(), " ".join(flags).encode(),
         ca.__version__.encode()])).hexdigest()[:20]
     library = root / f"{name}_{key}.so"
-    cache_hit = library.exists()
-    if not cache_hit:
+    if library.exists():
+        compiled, reason = _load_cached(name, library)
+        if compiled is not None:
+            return Build(compiled, "c", True, time.perf_counter() - start, library)
+        warnings.warn(f"the cached library {library} {reason}; rebuilding it",
+                      RuntimeWarning, stacklevel=2)
+        library.unlink(missing_ok=True)
+    with _Status(f"compiling {name} to C (once: it is cached in {root})", progress):
         f = make()
         with tempfile.TemporaryDirectory(dir=root, prefix="build-") as tmp:
             source = _generate_source(f, Path(tmp))
@@ -176,8 +277,18 @@ def build_cached(name: str, key_material: bytes, make, *, backend: str = "auto",
             if proc.returncode != 0:
                 note = f"C compilation failed: {proc.stderr.strip()[:500]}"
                 if backend == "c":
-                    raise RuntimeError(note)
+                    raise BuildError(note)
                 return _vm(f, start, note)
-            os.replace(partial, library)  # atomic: concurrent builders never see half a file
-    compiled = ca.external(name, str(library))
-    return Build(compiled, "c", cache_hit, time.perf_counter() - start, library)
+            digest = _checksum_path(partial)
+            digest.write_text(_digest(partial))
+            # checksum first: a reader never finds a new library without its checksum;
+            # each replace is atomic, so concurrent builders never see half a file
+            os.replace(digest, _checksum_path(library))
+            os.replace(partial, library)
+    compiled, reason = _load(name, library)
+    if compiled is None:
+        for path in (library, _checksum_path(library)):  # never leave an unloadable entry
+            path.unlink(missing_ok=True)
+        raise BuildError(f"the library {cc} just compiled cannot be loaded ({reason}): "
+                         f"{library}; use backend='vm' or another compiler")
+    return Build(compiled, "c", False, time.perf_counter() - start, library)

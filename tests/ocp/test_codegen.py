@@ -1,4 +1,8 @@
-"""C code generation: equality with the CasADi VM, cache hits, rebuilds, fallback."""
+"""C code generation: equality with the CasADi VM, cache hits, rebuilds, fallback.
+
+Damaged cache entries and unloadable libraries: tests/ocp/test_faults.py."""
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -43,6 +47,16 @@ def test_cache_hit_then_rebuild_after_parameter_change(tmp_path):
     assert not third.cache_hit and third.path != first.path
     assert len(list(tmp_path.glob("*.so"))) == 2
     assert not list(tmp_path.glob("build-*")), "temporary build folders are removed"
+
+
+def test_library_is_stored_with_its_checksum(tmp_path):
+    """A hit loads the library only if its bytes are the ones built (tests/ocp/test_faults.py
+    spoils them)."""
+    f, _ = _loop(QuarterCar(), n=50)
+    built = build(f, cache_dir=tmp_path)
+    checksum = built.path.with_name(built.path.name + ".sha256")
+    assert checksum.read_text() == hashlib.sha256(built.path.read_bytes()).hexdigest()
+    assert build(f, cache_dir=tmp_path).cache_hit
 
 
 def test_cache_directory_precedence(tmp_path, monkeypatch):
