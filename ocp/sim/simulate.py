@@ -7,6 +7,15 @@ Two modes give the same trajectories for the same law:
 * ``stepping`` — the compiled one-sample plant (actuators + integrator) is driven from
   Python, so a controller that is not a CasADi expression (a
   :class:`~controllers.base.NumericController` such as an OSQP MPC) can be in the loop.
+
+A run longer than :data:`HORIZON_CHUNK` samples calls one compiled function of that
+many samples again and again, the state carried over (the same arithmetic, so the same
+numbers): CasADi's ``mapaccum`` graph costs time and memory to build that grow faster
+than its length (measured: 0.12 s and 30 MB at 5·10⁴ samples, 20 s and 3 GB at 10⁶,
+more than 10 GB at 10⁷), and one library then serves every long run.
+
+Before anything large is allocated, a run is refused (``ValueError``, one line) if its
+arrays would not fit in the memory available (:func:`run_memory`).
 """
 from __future__ import annotations
 
@@ -17,7 +26,7 @@ from tqdm import tqdm
 
 from controllers.base import Controller, NumericController
 from controllers.passive import Passive
-from models._validation import check_positive
+from models._validation import check_memory, check_positive, format_bytes
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
 from ocp.sim.assembly import (actuator_state0, closed_loop_step, has_continuous, horizon_function,
@@ -27,12 +36,33 @@ from ocp.integrators import get_integrator
 from ocp.sim.result import SimulationResult
 from ocp.sim.stability import check_step_size
 
-__all__ = ["simulate", "SimulationError", "MR_SUBSTEP"]
+__all__ = ["simulate", "SimulationError", "MR_SUBSTEP", "MIN_SUBSTEP", "HORIZON_CHUNK",
+           "run_memory"]
 
 #: default largest integrator step [s] inside a sample when an MR damper is in the loop
 #: (quarter car + Spencer, ISO C, Rodas4: 3e-6 relative RMS error in body acceleration
 #: against scipy's Radau at rtol 1e-11; tests/test_mr_car.py)
 MR_SUBSTEP = 1e-4
+#: smallest substep [s] accepted: Rodas4's error falls as h⁴, so from 3e-6 at
+#: MR_SUBSTEP it reaches round-off (3e-6 · (1e-6 / 1e-4)⁴ = 3e-14) here, and finer steps
+#: only cost: the substeps are unrolled into the compiled sample (about 6 ms of C
+#: compilation and 0.1 MB of memory each, measured: 10 000 take a minute and 1 GB)
+MIN_SUBSTEP = 1e-6
+#: samples per compiled whole-horizon call (longer runs call it repeatedly)
+HORIZON_CHUNK = 50_000
+
+#: doubles per sample alive besides the state, output and force arrays: time, road
+#: samples (+ the harmonic ISO road's complex buffer under them), the result's road copy
+_KEPT_PER_SAMPLE = 4
+#: the largest transient on top of them, doubles per sample: the metrics' Wk filter (7
+#: measured). Sampling the road peaks earlier, before the run's arrays exist, and lower
+#: (13 doubles per sample for the harmonic ISO 8608 road, the others 3-4).
+_TRANSIENT_PER_SAMPLE = 8
+#: a NumericController's per-sample solve time: a Python float in a list
+_SOLVE_TIME_BYTES = 32
+#: building the mapaccum graph of one compiled call [bytes per sample] (30 MB measured
+#: at HORIZON_CHUNK)
+_GRAPH_BYTES_PER_SAMPLE = 1024
 
 
 class SimulationError(RuntimeError):
@@ -79,7 +109,56 @@ def _choose_integration(vehicle, actuators, integrator, substeps, dt):
     if (isinstance(substeps, bool) or not isinstance(substeps, (int, float, np.integer))
             or not np.isfinite(substeps) or int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    most = max(1, int(dt / MIN_SUBSTEP + 1e-9))
+    if substeps > most:
+        raise ValueError(f"substeps = {int(substeps)} makes steps of {dt / substeps:.3g} s; at "
+                         f"dt = {dt:g} s use at most {most} (steps of {MIN_SUBSTEP:g} s): a "
+                         f"smaller step is no more accurate (Rodas4's error is at round-off "
+                         f"there) and every substep is compiled into the loop (10 000 take a "
+                         f"minute and 1 GB to build)")
     return scheme, int(substeps)
+
+
+def run_memory(vehicle, n: int, *, law_states: int = 0, actuator_states: int = 0,
+               controller_bytes: int = 0, mode: str = "horizon") -> int:
+    """Peak bytes [B] a run of ``n`` samples allocates (an estimate, counted array by array).
+
+    The result's arrays (states, outputs, applied and demanded forces, commands, time,
+    road) stay; the largest transient on top of them is the metrics' Wk filter; in
+    ``horizon`` mode each compiled call (at most :data:`HORIZON_CHUNK` samples) also holds
+    CasADi's output DMs (every state — car, law ``law_states``, actuators
+    ``actuator_states`` — and output per sample) and their numpy copies, and building its
+    graph costs about 1 kB per sample. ``controller_bytes`` is a numeric controller's own
+    need (an MPC's condensed matrices); in ``stepping`` mode each sample's solve time is
+    also kept. Measured resident peaks are 0.65-0.95 of the estimate for 10⁴-2·10⁶
+    samples, plus the few tens of MB a run needs whatever its length.
+    """
+    nx, ny, nu, na = vehicle.nx, len(vehicle.output_names), vehicle.nu, actuator_states
+    per_sample = 8 * (nx + ny + 3 * nu + _KEPT_PER_SAMPLE + _TRANSIENT_PER_SAMPLE)
+    if mode == "horizon":
+        length = min(n, HORIZON_CHUNK)
+        dm = 8 * (2 + 2 * (nx + law_states + na + ny + 3 * nu))  # road in, outputs out ×2
+        return n * per_sample + length * (dm + _GRAPH_BYTES_PER_SAMPLE)
+    return n * (per_sample + _SOLVE_TIME_BYTES) + controller_bytes
+
+
+def _check_memory(vehicle, actuators, controller, n, dt, mode, law) -> None:
+    """Refuse a run that would not fit in memory, before allocating it."""
+    own = 0
+    if isinstance(controller, NumericController):
+        # an MPC's dense condensed QP grows with its horizon squared
+        # (a NumericController without the method needs nothing of its own)
+        estimate = getattr(controller, "memory_bytes", None)
+        own = int(estimate(vehicle, dt)) if estimate is not None else 0
+    needed = run_memory(vehicle, n, law_states=0 if law is None else law.function.size1_in(2),
+                        actuator_states=actuator_state0(actuators, dt).size,
+                        controller_bytes=own, mode=mode)
+    what = f"a run of {n:,} samples ({n * dt:g} s at dt = {dt:g} s)"
+    advice = "shorten the run or use a larger dt"
+    if own > needed / 2:
+        what = f"{what} with {controller.label} ({format_bytes(own)} for its own matrices)"
+        advice = "shorten the horizon"
+    check_memory(what, needed, advice)
 
 
 def _check_command_input(actuators, controller) -> None:
@@ -96,7 +175,8 @@ def _check_command_input(actuators, controller) -> None:
 def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0,
              dt: float = 1e-3, integrator: str | None = None, actuators=None,
              substeps: int | None = None, mode: str | None = None, backend: str = "auto",
-             cache_dir=None, compiler: str | None = None, x0=None, progress: bool = False) -> SimulationResult:
+             cache_dir=None, compiler: str | None = None, x0=None,
+             progress: bool = False) -> SimulationResult:
     """Simulate a vehicle with a controller over a road.
 
     Parameters
@@ -131,12 +211,16 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         Initial state; default the static equilibrium on the road's height at t = 0
         (an ISO road does not start at zero), so the run starts without a transient.
     progress : bool
-        Show a progress bar in stepping mode.
+        Show a progress bar in stepping mode, and a status line while compiling
+        (both on a terminal only).
 
     Raises
     ------
     ValueError
-        Bad input, including a ``dt`` the integrator cannot handle.
+        Bad input, including a ``dt`` the integrator cannot handle and a run whose
+        arrays would not fit in the available memory (:func:`run_memory`).
+    ocp.codegen.BuildError
+        ``backend="c"`` and the loop could not be compiled, or its library not loaded.
     SimulationError
         The run produced non-finite values.
     """
@@ -162,17 +246,22 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         raise TypeError(f"controller must be a Controller or NumericController, got {controller!r}")
     if mode not in ("horizon", "stepping"):
         raise ValueError(f"mode must be 'horizon' or 'stepping', got {mode!r}")
-    t_full = np.arange(n + 1) * dt
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
+    law = None if isinstance(controller, NumericController) else controller.law(vehicle, dt,
+                                                                                 actuators)
+    _check_memory(vehicle, actuators, controller, n, dt, mode, law)
     w = road.samples(dt, n)
-    x0 = vehicle.equilibrium(w[0]) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
-    if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
-        raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
+    x0 = vehicle.equilibrium(w[0]) if x0 is None else x0
     run = _run_horizon if mode == "horizon" else _run_stepping
     x, y, u, ud, cmd, fallbacks, b, run_seconds = run(
-        vehicle, actuators, controller, scheme, substeps, dt, n, w, x0,
-        dict(backend=backend, cache_dir=cache_dir, compiler=compiler), progress)
+        vehicle, actuators, controller, law, scheme, substeps, dt, n, w, x0,
+        dict(backend=backend, cache_dir=cache_dir, compiler=compiler, progress=progress),
+        progress)
 
-    bad = ~np.all(np.isfinite(np.column_stack([x, y, u])), axis=1)
+    bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1) & np.isfinite(u).all(axis=1))
     if bad.any():
         k = int(np.argmax(bad))
         raise SimulationError(f"the simulation produced non-finite values from t = {k * dt:g} s "
@@ -188,34 +277,47 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         info["backend_note"] = b.note
     if isinstance(controller, NumericController):
         info.update(controller.run_info())
-    return SimulationResult.of_run(vehicle, actuators, t=t_full[:-1], x=x, road=w[:-1].copy(),
+    return SimulationResult.of_run(vehicle, actuators, t=np.arange(n) * dt, x=x,
+                                   road=w[:-1].copy(),
                                    y=y, u=u, u_demand=ud, commands=cmd, dt=dt, info=info)
 
 
-def _run_horizon(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,
-                 progress):
-    law = controller.law(vehicle, dt, actuators)
+def _run_horizon(vehicle, actuators, controller, law, scheme, substeps, dt, n, w, x0,
+                 build_opts, progress):
     step = closed_loop_step(vehicle, actuators, law, scheme, dt, substeps)
-    key = generated_source(step) + f"\nhorizon_function(step, {n})".encode()
-    b = build_cached("closed_loop", key, lambda: horizon_function(step, n), **build_opts)
+    length = min(n, HORIZON_CHUNK)
+    key = generated_source(step) + f"\nhorizon_function(step, {length})".encode()
+    b = build_cached("closed_loop", key, lambda: horizon_function(step, length), **build_opts)
     start = time.perf_counter()
-    a0 = actuator_state0(actuators, dt)
-    X, _, _, Y, U, UD, CMD = (np.array(m, dtype=float) for m in
-                              b.function(x0, law.c0, a0, w[:-1][None, :], w[1:][None, :]))
+    x = np.empty((n, vehicle.nx))
+    y = np.empty((n, len(vehicle.output_names)))
+    u, ud, cmd = (np.empty((n, vehicle.nu)) for _ in range(3))
+    xk, ck, ak = x0, law.c0, actuator_state0(actuators, dt)
+    for k0 in range(0, n, length):
+        m = min(length, n - k0)
+        # the last call's road is padded with its final height; the extra samples are dropped
+        w0 = np.full(length, w[n])
+        w1 = w0.copy()
+        w0[:m], w1[:m] = w[k0:k0 + m], w[k0 + 1:k0 + m + 1]
+        X, C, A, Y, U, UD, CMD = (np.array(v, dtype=float) for v in
+                                  b.function(xk, ck, ak, w0[None, :], w1[None, :]))
+        x[k0] = xk
+        x[k0 + 1:k0 + m] = X[:, :m - 1].T
+        y[k0:k0 + m], u[k0:k0 + m] = Y[:, :m].T, U[:, :m].T
+        ud[k0:k0 + m], cmd[k0:k0 + m] = UD[:, :m].T, CMD[:, :m].T
+        xk, ck, ak = X[:, m - 1], C[:, m - 1], A[:, m - 1]
     run_seconds = time.perf_counter() - start
-    x = np.vstack([x0[None, :], X[:, :-1].T])
-    return x, Y.T, U.T, UD.T, CMD.T, 0, b, run_seconds
+    return x, y, u, ud, cmd, 0, b, run_seconds
 
 
-def _run_stepping(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,
-                  progress):
+def _run_stepping(vehicle, actuators, controller, law, scheme, substeps, dt, n, w, x0,
+                  build_opts, progress):
     b = build(plant_function(vehicle, actuators, scheme, dt, substeps), **build_opts)
     plant = b.function
     if isinstance(controller, NumericController):
         controller.start(vehicle, dt, actuators, w)
         demand = controller.step
     else:
-        law = controller.law(vehicle, dt, actuators)
         law_fn = build(law.function, **build_opts).function
         state = [law.c0]
 
