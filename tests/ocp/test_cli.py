@@ -152,3 +152,86 @@ def test_identify_csv_from_the_command_line(capsys, tmp_path):
     bad.write_text("t,x\n1,2\n")
     code, _, err = _run(capsys, "identify", str(bad))
     assert code == 2 and "missing column" in err
+
+
+# exit statuses: 2 bad input, 1 internal failure (the module docstring of ocp.cli) ---------
+
+def _raiser(exc):
+    def fail(*args, **kwargs):
+        raise exc
+    return fail
+
+
+@pytest.mark.parametrize("make_exc, step", [
+    (lambda: __import__("ocp.sim.simulate", fromlist=["x"]).SimulationError(
+        "the simulation produced non-finite values from t = 0.5 s"), "simulating"),
+    (lambda: __import__("ocp.codegen", fromlist=["x"]).BuildError("C compilation failed"),
+     "compiling generated C code"),
+    (lambda: ZeroDivisionError("float division by zero"), "simulating"),
+    (lambda: RuntimeError(".../casadi/core/x.cpp:1: Error\n  spanning\n  lines"), "simulating"),
+    (lambda: PermissionError(13, "Permission denied", "/somewhere/not/named"), "simulating"),
+    (lambda: MemoryError("Unable to allocate 7.28 TiB"), "simulating"),
+])
+def test_internal_failure_exits_1_naming_the_step(capsys, monkeypatch, make_exc, step):
+    monkeypatch.setattr("ocp.cli.simulate", _raiser(make_exc()))
+    code, _, err = _run(capsys, "simulate", "--duration", "1")
+    assert code == 1
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith(f"semiactive: internal error while {step}: ")
+    assert lines[0].endswith("(--debug prints the traceback)")
+
+
+def test_debug_prints_the_traceback_then_the_line(capsys, monkeypatch):
+    from ocp.sim.simulate import SimulationError
+
+    monkeypatch.setattr("ocp.cli.simulate", _raiser(SimulationError("non-finite values")))
+    code, _, err = _run(capsys, "simulate", "--duration", "1", "--debug")
+    assert code == 1
+    assert err.startswith("Traceback (most recent call last):") and "SimulationError" in err
+    assert err.strip().splitlines()[-1] == ("semiactive: internal error while simulating: "
+                                            "non-finite values")
+
+
+def test_failures_of_the_solvers_name_them(capsys, monkeypatch, tmp_path):
+    from ocp.optimize.bound import BoundError
+    from ocp.optimize.identify import IdentificationError
+
+    monkeypatch.setattr("ocp.cli.clairvoyant_bound", _raiser(BoundError("IPOPT Maximum_Iter")))
+    code, _, err = _run(capsys, "bound", "--duration", "1")
+    assert code == 1 and err.startswith("semiactive: internal error while solving the "
+                                        "clairvoyant bound: IPOPT Maximum_Iter")
+    monkeypatch.setattr("ocp.cli.identify_csv", _raiser(IdentificationError("Infeasible")))
+    code, _, err = _run(capsys, "identify", str(tmp_path / "any.csv"))
+    assert code == 1 and err.startswith("semiactive: internal error while identifying the "
+                                        "damper parameters: Infeasible")
+
+
+@pytest.mark.parametrize("argv", [
+    ["identify", "{tmp}/missing.csv"],
+    ["identify", "{tmp}"],
+    ["simulate", "--duration", "1", "--out", "{tmp}/no/such/dir/run.csv"],
+    ["simulate", "--duration", "1", "--plot", "{tmp}/file.txt/run.png"],
+])
+def test_unusable_user_paths_are_bad_input(capsys, tmp_path, argv):
+    (tmp_path / "file.txt").write_text("a file, not a folder")
+    code, _, err = _run(capsys, *[a.format(tmp=tmp_path) for a in argv])
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("semiactive: error: "), err
+    assert str(tmp_path) in lines[0]
+
+
+def test_bad_input_with_debug_still_exits_2(capsys):
+    code, _, err = _run(capsys, "simulate", "--set", "ms=-1", "--debug")
+    assert code == 2 and "Traceback" in err
+    assert err.strip().splitlines()[-1].startswith("semiactive: error: ms must be positive")
+
+
+def test_interrupt_and_closed_pipe(capsys, monkeypatch):
+    monkeypatch.setattr("ocp.cli.simulate", _raiser(KeyboardInterrupt()))
+    code, _, err = _run(capsys, "simulate")
+    assert code == 130 and err.strip() == "semiactive: interrupted"
+    monkeypatch.setattr("ocp.cli.simulate", _raiser(BrokenPipeError(32, "Broken pipe")))
+    code, _, err = _run(capsys, "simulate")
+    assert code == 141 and err == ""
