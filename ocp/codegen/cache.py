@@ -1,5 +1,9 @@
 """C code generation of CasADi functions, compiled once and cached by content hash.
 
+:func:`compile_cached` is the cache itself — any C source, keyed by what determines it,
+compiled once, checked and loaded by the caller's loader (``casadi.external`` here, ctypes
+for the closed-loop kernel of :mod:`ocp.codegen.kernel`).
+
 :func:`build` generates C for a function (CasADi ``CodeGenerator``), compiles it with
 the system C compiler into a shared library and loads it back (``casadi.external``).
 The library is stored in a per-user cache directory under a key that hashes the
@@ -41,8 +45,8 @@ from pathlib import Path
 import casadi as ca
 import platformdirs
 
-__all__ = ["Build", "BuildError", "build", "build_cached", "generated_source", "cache_directory",
-           "find_compiler", "DEFAULT_FLAGS", "CACHE_ENV"]
+__all__ = ["Build", "BuildError", "build", "build_cached", "compile_cached", "generated_source",
+           "cache_directory", "find_compiler", "DEFAULT_FLAGS", "CACHE_ENV"]
 
 CACHE_ENV = "SEMIACTIVE_CACHE"
 DEFAULT_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
@@ -174,8 +178,8 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _load_cached(name: str, library: Path):
-    """:func:`_load` of a cached library, after checking it is the file that was built:
+def _load_cached(library: Path, load):
+    """``load(library)`` of a cached library, after checking it is the file that was built:
     the dynamic loader does not fail cleanly on a truncated library, it crashes the
     process (SIGBUS), so a damaged file must never reach it."""
     try:
@@ -187,8 +191,80 @@ def _load_cached(name: str, library: Path):
             return None, "is damaged (truncated or overwritten: its checksum differs)"
     except OSError as exc:
         return None, f"cannot be read ({exc.strerror})"
-    compiled, reason = _load(name, library)
-    return compiled, None if compiled is not None else f"cannot be loaded ({reason})"
+    loaded, reason = load(library)
+    return loaded, None if loaded is not None else f"cannot be loaded ({reason})"
+
+
+def compile_cached(name: str, key_material: bytes, write_source, load, *,
+                   cache_dir=None, compiler: str | None = None, flags: tuple = DEFAULT_FLAGS,
+                   progress: bool = False, libraries: tuple = ("-lm",)):
+    """The cached library of C source keyed by ``key_material``, compiled on a miss, loaded.
+
+    Parameters
+    ----------
+    name : str
+        Names the library (``<name>_<key>.so``).
+    key_material : bytes
+        Content that determines the source (the key hashes it with the compiler's
+        identity, the flags and the CasADi version).
+    write_source : callable
+        ``write_source(directory) -> Path`` of the C file; called only on a miss.
+    load : callable
+        ``load(library) -> (object, None)`` or ``(None, reason)``.
+    cache_dir, compiler, flags, progress
+        As :func:`build_cached`.
+    libraries : tuple of str
+        Link flags after the source.
+
+    Returns
+    -------
+    (object, library, cache_hit, note)
+        The loaded object, the library and whether it came from the cache; or
+        ``(None, None, False, note)`` when there is no compiler or the compilation failed
+        (``note`` says why; the caller chooses a fallback).
+
+    Raises
+    ------
+    BuildError
+        A freshly compiled library cannot be loaded (a cached one that cannot be loaded
+        is rebuilt once, with a ``RuntimeWarning`` naming it).
+    """
+    cc = find_compiler(compiler)
+    if cc is None:
+        return None, None, False, f"no C compiler found ({compiler or ', '.join(_COMPILERS)})"
+    root = cache_directory(cache_dir)
+    key = hashlib.sha256(b"\0".join([
+        name.encode(), key_material, _compiler_identity(cc).encode(), " ".join(flags).encode(),
+        " ".join(libraries).encode(), ca.__version__.encode()])).hexdigest()[:20]
+    library = root / f"{name}_{key}.so"
+    if library.exists():
+        loaded, reason = _load_cached(library, load)
+        if loaded is not None:
+            return loaded, library, True, ""
+        warnings.warn(f"the cached library {library} {reason}; rebuilding it",
+                      RuntimeWarning, stacklevel=3)
+        library.unlink(missing_ok=True)
+    with _Status(f"compiling {name} to C (once: it is cached in {root})", progress):
+        with tempfile.TemporaryDirectory(dir=root, prefix="build-") as tmp:
+            source = write_source(Path(tmp))
+            partial = Path(tmp) / library.name
+            proc = subprocess.run([cc, *flags, str(source), "-o", str(partial), *libraries],
+                                  capture_output=True, text=True, check=False)
+            if proc.returncode != 0:
+                return None, None, False, f"C compilation failed: {proc.stderr.strip()[:500]}"
+            digest = _checksum_path(partial)
+            digest.write_text(_digest(partial))
+            # checksum first: a reader never finds a new library without its checksum;
+            # each replace is atomic, so concurrent builders never see half a file
+            os.replace(digest, _checksum_path(library))
+            os.replace(partial, library)
+    loaded, reason = load(library)
+    if loaded is None:
+        for path in (library, _checksum_path(library)):  # never leave an unloadable entry
+            path.unlink(missing_ok=True)
+        raise BuildError(f"the library {cc} just compiled cannot be loaded ({reason}): "
+                         f"{library}; use backend='vm' or another compiler")
+    return loaded, library, False, ""
 
 
 def build(f: ca.Function, **options) -> Build:
@@ -249,46 +325,17 @@ def build_cached(name: str, key_material: bytes, make, *, backend: str = "auto",
     if backend == "vm":
         return Build(make(), "vm", False, time.perf_counter() - start, None,
                      "virtual machine requested")
-    cc = find_compiler(compiler)
-    if cc is None:
-        note = f"no C compiler found ({compiler or ', '.join(_COMPILERS)})"
+    made = []
+
+    def write_source(directory: Path) -> Path:
+        made.append(make())
+        return _generate_source(made[0], directory)
+
+    compiled, library, hit, note = compile_cached(
+        name, key_material, write_source, lambda lib: _load(name, lib), cache_dir=cache_dir,
+        compiler=compiler, flags=flags, progress=progress)
+    if compiled is None:
         if backend == "c":
             raise BuildError(note)
-        return _vm(make(), start, note)
-    root = cache_directory(cache_dir)
-    key = hashlib.sha256(b"\0".join([
-        name.encode(), key_material, _compiler_identity(cc).encode(), " ".join(flags).encode(),
-        ca.__version__.encode()])).hexdigest()[:20]
-    library = root / f"{name}_{key}.so"
-    if library.exists():
-        compiled, reason = _load_cached(name, library)
-        if compiled is not None:
-            return Build(compiled, "c", True, time.perf_counter() - start, library)
-        warnings.warn(f"the cached library {library} {reason}; rebuilding it",
-                      RuntimeWarning, stacklevel=2)
-        library.unlink(missing_ok=True)
-    with _Status(f"compiling {name} to C (once: it is cached in {root})", progress):
-        f = make()
-        with tempfile.TemporaryDirectory(dir=root, prefix="build-") as tmp:
-            source = _generate_source(f, Path(tmp))
-            partial = Path(tmp) / library.name
-            proc = subprocess.run([cc, *flags, str(source), "-o", str(partial), "-lm"],
-                                  capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                note = f"C compilation failed: {proc.stderr.strip()[:500]}"
-                if backend == "c":
-                    raise BuildError(note)
-                return _vm(f, start, note)
-            digest = _checksum_path(partial)
-            digest.write_text(_digest(partial))
-            # checksum first: a reader never finds a new library without its checksum;
-            # each replace is atomic, so concurrent builders never see half a file
-            os.replace(digest, _checksum_path(library))
-            os.replace(partial, library)
-    compiled, reason = _load(name, library)
-    if compiled is None:
-        for path in (library, _checksum_path(library)):  # never leave an unloadable entry
-            path.unlink(missing_ok=True)
-        raise BuildError(f"the library {cc} just compiled cannot be loaded ({reason}): "
-                         f"{library}; use backend='vm' or another compiler")
-    return Build(compiled, "c", False, time.perf_counter() - start, library)
+        return _vm(made[0] if made else make(), start, note)
+    return Build(compiled, "c", hit, time.perf_counter() - start, library)
