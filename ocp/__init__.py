@@ -22,7 +22,8 @@ from ocp.studies import compare, comparison_table, gain_fraction, lag_study, rep
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "MR_SUBSTEP", "compute_metrics",
            "ride_cost_of", "hysteresis_loop", "track_force", "scipy_replay",
-           "clairvoyant_bound", "bound_from_starts", "MultiStartBound", "BoundResult", "BoundError", "damping_schedule", "replay",
+           "clairvoyant_bound", "bound_from_starts", "MultiStartBound", "BoundResult",
+           "BoundError", "damping_schedule", "replay",
            "tune_fuzzy", "TuningResult", "identify", "identify_csv", "IdentificationResult",
            "IdentificationError", "compare", "comparison_table", "gain_fraction", "lag_study",
            "reproduce", "build", "cache_directory", "get_integrator", "integrator_names"]

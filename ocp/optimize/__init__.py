@@ -6,6 +6,7 @@ from ocp.optimize.bound import (BoundError, BoundResult, MultiStartBound, bound_
 from ocp.optimize.identify import IdentificationError, IdentificationResult, identify_csv
 from ocp.optimize.tuning import TuningResult, tune_fuzzy
 
-__all__ = ["clairvoyant_bound", "BoundResult", "BoundError", "replay", "damping_schedule", "bound_from_starts", "MultiStartBound",
-           "tune_fuzzy", "TuningResult", "identify_csv", "IdentificationResult",
+__all__ = ["clairvoyant_bound", "BoundResult", "BoundError", "replay", "damping_schedule",
+           "bound_from_starts", "MultiStartBound", "tune_fuzzy", "TuningResult", "identify_csv",
+           "IdentificationResult",
            "IdentificationError"]

@@ -19,9 +19,10 @@ with ``a_s`` the body acceleration and ``t`` the tyre deflection at the samples,
 Tuned parameters (:data:`TUNED_PARAMETERS`), symmetry kept (the surface stays odd):
 the output centres PS and PM (mirrored to NS, NM; PB = 1 is fixed because the output
 scale and ``force_max`` are redundant), the input width ``input_sigma``, the input scales
-``x_scale``, ``v_scale`` and ``force_max``. The input centres stay at
-the initial settings' (``linspace(−1, 1, 7)`` by default). The optimiser works in ``z = (log(σ/σ0), log(x/x0), log(v/v0),
-log(F/F0), PM, PS/PM)`` so that scale parameters move by ratios and PS < PM always holds.
+``x_scale``, ``v_scale`` and ``force_max``. The input centres stay at the initial
+settings' (``linspace(−1, 1, 7)`` by default). The optimiser works in
+``z = (log(σ/σ0), log(x/x0), log(v/v0), log(F/F0), PM, PS/PM)`` so that scale parameters
+move by ratios and PS < PM always holds.
 
 Only the quarter car (one controllable force) with ``"fixed"`` scaling is tuned.
 """

@@ -6,6 +6,6 @@ from ocp.sim.reference import ReplayResult, scipy_replay
 from ocp.sim.result import SimulationResult
 from ocp.sim.simulate import MR_SUBSTEP, SimulationError, simulate
 
-__all__ = ["simulate", "SimulationError", "SimulationResult", "MR_SUBSTEP", "compute_metrics", "ride_cost_of",
-           "hysteresis_loop", "HysteresisLoop", "track_force", "ForceTracking",
+__all__ = ["simulate", "SimulationError", "SimulationResult", "MR_SUBSTEP", "compute_metrics",
+           "ride_cost_of", "hysteresis_loop", "HysteresisLoop", "track_force", "ForceTracking",
            "scipy_replay", "ReplayResult"]

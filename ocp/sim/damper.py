@@ -206,7 +206,8 @@ def track_force(demand, damper: Spencer | None = None, *, frequency: float = 2.5
     damper = damper or Spencer()
     if not isinstance(damper, Spencer):
         raise ValueError("the inverse model is the Spencer damper's")
-    frequency, amplitude = check_positive("frequency", frequency), check_positive("amplitude", amplitude)
+    frequency = check_positive("frequency", frequency)
+    amplitude = check_positive("amplitude", amplitude)
     duration, dt = check_positive("duration", duration), check_positive("dt", dt)
     p, w = damper.params, 2.0 * np.pi * frequency
     step = _loop_function(damper, frequency, amplitude, dt, damper.preferred_integrator)

@@ -11,8 +11,7 @@ Two modes give the same trajectories for the same law:
 A run longer than :data:`HORIZON_CHUNK` samples calls one compiled function of that
 many samples again and again, the state carried over (the same arithmetic, so the same
 numbers): CasADi's ``mapaccum`` graph costs time and memory to build that grow faster
-than its length (measured: 0.12 s and 30 MB at 5·10⁴ samples, 20 s and 3 GB at 10⁶,
-more than 10 GB at 10⁷), and one library then serves every long run.
+than its length (``benchmarks/README.md``), and one library then serves every long run.
 
 Before anything large is allocated, a run is refused (``ValueError``, one line) if its
 arrays would not fit in the memory available (:func:`run_memory`).
