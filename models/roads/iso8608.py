@@ -11,10 +11,12 @@ one-sided PSD is G_d(f) = G_d(n = f/V) / V.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
+import scipy.fft as sfft
 from scipy.signal import lfilter
 
 from models.roads.base import Road, check_road_fields
@@ -54,6 +56,7 @@ THESIS_GD0 = MappingProxyType(
 _GENERATORS = ("harmonic", "white-noise")
 _VALUES = {"iso": ISO_GD0, "thesis": THESIS_GD0}
 _CHUNK_ELEMENTS = 2**21  # complex entries per block of the direct harmonic sum (32 MB)
+_BLOCK_SAMPLES = 2**20  # samples per chirp-z block on a uniform grid (keeps k² < 2**53)
 
 
 def displacement_psd(n: np.ndarray, gd0: float) -> np.ndarray:
@@ -92,24 +95,66 @@ def _uniform_step(t: np.ndarray) -> float | None:
     return float(step) if deviation <= 1e-9 * step else None
 
 
-def _harmonic_sum(t: np.ndarray, omega: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """x(t) = Re Σ_i c_i exp(j ω_i t) for any array `t` [s], ω [rad/s], complex c [m].
+def _turns(theta: float, q: np.ndarray) -> np.ndarray:
+    """``frac(θ·q)`` [turns] for integer-valued ``q < 2**53``, without the rounding of the
+    plain product (which loses ``θ·q·ε`` turns: 1e-6 rad at q ~ 1e10).
 
-    On a uniform grid t_k = t_0 + kΔ, k = qL + r, the phase factors split,
-    exp(jω(t_0 + qLΔ))·exp(jω rΔ), so the sum is one (Q×N)·(N×L) matrix product
-    with Q·L ≈ K: O(K·N) multiply-adds but only O(√K·N) complex exponentials. The
-    grid is taken as t_0 + kΔ, which np.arange/np.linspace grids match to rounding.
-    Elsewhere the sum is evaluated directly, in blocks that bound memory.
+    ``θ = θ_hi + θ_lo`` with ``θ_hi`` on 24 bits and ``q = q_hi + q_lo`` with ``q_lo < 2**26``:
+    ``θ_hi·q_hi`` and ``θ_hi·q_lo`` are exact in double precision, ``θ_lo·q`` is small.
+    """
+    hi = float(np.float32(theta))
+    lo = theta - hi
+    q_hi = np.floor(q / 2.0**26) * 2.0**26
+    a = np.modf(hi * q_hi)[0] + np.modf(hi * (q - q_hi))[0] + lo * q
+    return a - np.floor(a)
+
+
+@lru_cache(maxsize=4)
+def _chirps(theta: float, n: int, k: int):
+    """Bluestein's factors for ``S_k = Σ_{i<n} a_i e^{j2πθ·ik}``, ``k < k``: the input chirp
+    ``e^{jπθi²}``, the FFT of the kernel ``e^{−jπθm²}`` (``−n < m < k``) and the output
+    chirp ``e^{jπθk²}``, from ``ik = (i² + k² − (k − i)²)/2``."""
+    size = sfft.next_fast_len(n + k - 1)
+    i, m = np.arange(n, dtype=float), np.arange(-(n - 1), k, dtype=float)
+    kernel = np.zeros(size, dtype=complex)
+    chirp = np.exp(-2j * np.pi * _turns(theta / 2, m * m))
+    kernel[:k], kernel[size - (n - 1):] = chirp[n - 1:], chirp[:n - 1]
+    return (np.exp(2j * np.pi * _turns(theta / 2, i * i)), sfft.fft(kernel),
+            np.exp(2j * np.pi * _turns(theta / 2, np.arange(k, dtype=float) ** 2)))
+
+
+def _uniform_sum(t: np.ndarray, step: float, omega0: float, domega: float,
+                 c: np.ndarray) -> np.ndarray:
+    """``Re Σ_i c_i e^{j(ω0 + iΔω)t_k}`` on the uniform grid ``t_k = t_0 + k·step``.
+
+    With ``θ = Δω·step/2π`` the sum is ``Re e^{jω0 t_k} Σ_i (c_i e^{jiΔω t_0}) e^{j2πθ·ik}``:
+    equally spaced frequencies on a uniform grid make it a chirp-z transform (an inverse
+    DFT whose frequency step need not divide the period), computed exactly by Bluestein's
+    convolution in O((N + K) log(N + K)) instead of O(N·K).
+    """
+    n, k = c.size, t.size
+    d = c * np.exp(1j * domega * t[0] * np.arange(n))
+    chirp_in, kernel, chirp_out = _chirps(domega * step / (2.0 * np.pi), n, k)
+    padded = np.zeros(kernel.size, dtype=complex)
+    padded[:n] = d * chirp_in
+    conv = sfft.ifft(sfft.fft(padded) * kernel)[:k]
+    return (conv * chirp_out * np.exp(1j * omega0 * t)).real
+
+
+def _harmonic_sum(t: np.ndarray, omega0: float, domega: float, c: np.ndarray) -> np.ndarray:
+    """``x(t) = Re Σ_i c_i exp(j(ω0 + iΔω)t)`` [m] for any array ``t`` [s], complex ``c``.
+
+    On a uniform grid (``np.arange``/``np.linspace`` grids match to rounding) by
+    :func:`_uniform_sum`, in blocks of :data:`_BLOCK_SAMPLES`; elsewhere directly, in blocks
+    that bound memory. Both equal the direct sum to round-off (tested).
     """
     flat = t.ravel()
     step = _uniform_step(flat)
     if step is not None:
-        fine = int(np.ceil(np.sqrt(flat.size)))
-        coarse = -(-flat.size // fine)
-        t_coarse = flat[0] + step * fine * np.arange(coarse)
-        t_fine = step * np.arange(fine)
-        x = (c * np.exp(1j * np.outer(t_coarse, omega))) @ np.exp(1j * np.outer(omega, t_fine))
-        return x.ravel()[: flat.size].real.reshape(t.shape)
+        x = np.concatenate([_uniform_sum(flat[i:i + _BLOCK_SAMPLES], step, omega0, domega, c)
+                            for i in range(0, flat.size, _BLOCK_SAMPLES)])
+        return x.reshape(t.shape)
+    omega = omega0 + domega * np.arange(c.size)
     rows = max(1, _CHUNK_ELEMENTS // omega.size)
     x = np.concatenate(
         [
@@ -223,7 +268,8 @@ class ISO8608Road(Road):
         n = self.n_min + (np.arange(self.n_harmonics) + 0.5) * dn
         amplitude = np.sqrt(2.0 * displacement_psd(n, self.gd0) * dn)
         phase = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, n.size)
-        return _harmonic_sum(t, 2.0 * np.pi * n * self.speed, amplitude * np.exp(1j * phase))
+        omega = 2.0 * np.pi * self.speed
+        return _harmonic_sum(t, omega * n[0], omega * dn, amplitude * np.exp(1j * phase))
 
     def _white_noise(self, t: np.ndarray) -> np.ndarray:
         dt = _uniform_step(t)

@@ -147,6 +147,38 @@ def test_harmonic_fast_sum_equals_direct_sum():
     np.testing.assert_allclose(uniform[order], direct, rtol=0, atol=atol)
 
 
+def _direct(road, t):
+    """The harmonic road written out: Σ_i √(2 Gd(n_i) Δn) cos(2π n_i V t + φ_i)."""
+    from models.roads.iso8608 import displacement_psd
+    dn = (road.n_max - road.n_min) / road.n_harmonics
+    n = road.n_min + (np.arange(road.n_harmonics) + 0.5) * dn
+    amp = np.sqrt(2.0 * displacement_psd(n, road.gd0) * dn)
+    phase = np.random.default_rng(road.seed).uniform(0.0, 2.0 * np.pi, n.size)
+    return np.cos(2.0 * np.pi * np.outer(t, n) * road.speed + phase) @ amp
+
+
+@pytest.mark.parametrize("start, step, samples", [(0.0, 1e-3, 10_001), (3.7, 1e-4, 200_001)])
+def test_chirp_z_sum_equals_the_cosine_sum(start, step, samples):
+    """Equally spaced frequencies on a uniform time grid: the harmonic sum is a chirp-z
+    transform, computed by FFTs; it equals the cosines summed one by one (checked at 3000
+    samples spread over the run, the last included)."""
+    road = ISO8608Road(road_class="C", seed=11, speed=23.0)
+    t = start + step * np.arange(samples)
+    pick = np.unique(np.r_[np.random.default_rng(1).choice(samples, 3000), samples - 1])
+    fast, direct = road.sample(t)[pick], _direct(road, t[pick])
+    np.testing.assert_allclose(fast, direct, rtol=0, atol=HARMONIC_RTOL * np.abs(direct).max())
+
+
+def test_chirp_z_blocks_join_seamlessly(monkeypatch):
+    import models.roads.iso8608 as iso
+    road = ISO8608Road(seed=5)
+    t = np.arange(5000) * 1e-3
+    whole = road.sample(t)
+    monkeypatch.setattr(iso, "_BLOCK_SAMPLES", 777)
+    np.testing.assert_allclose(road.sample(t), whole, rtol=0,
+                               atol=HARMONIC_RTOL * np.abs(whole).max())
+
+
 def test_harmonic_road_band_limit():
     road = ISO8608Road(speed=20.0)
     assert road.max_frequency() == pytest.approx(20.0 * N_MAX)
