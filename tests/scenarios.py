@@ -54,3 +54,35 @@ def numpy_closed_loop(vehicle, actuators, demand, road, duration: float, dt: flo
 
 def rms(a: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(a))))
+
+
+def reference_metrics(vehicle, outputs: dict, u: np.ndarray, dt: float) -> dict:
+    """DESIGN.md §6's metrics of a recorded run, each written out in numpy over the whole
+    arrays: the independent check of the streaming accumulator of ``ocp.sim.metrics``
+    (the Wk filter here is ``WeightingFilter.apply``: modal ``lfilter`` recursions)."""
+    from models.comfort import vdv, wk_filter
+
+    def peak(x):
+        return float(np.max(np.abs(x)))
+
+    m = {}
+    for acc in ("seat_acc", "body_acc"):
+        if acc in outputs:
+            m[f"rms_{acc}"], m[f"peak_{acc}"] = rms(outputs[acc]), peak(outputs[acc])
+    a_w = wk_filter().apply(outputs[vehicle.comfort_output], dt)
+    m["rms_weighted_acc"], m["vdv"] = rms(a_w), vdv(a_w, dt)
+    for name in ("tire_deflection", "suspension_travel", "seat_travel"):
+        if name in outputs:
+            m[f"rms_{name}"], m[f"peak_{name}"] = rms(outputs[name]), peak(outputs[name])
+    load = outputs["tire_load"] / vehicle.static_tire_load
+    m["rms_dynamic_tire_load_ratio"] = rms(load)
+    m["peak_dynamic_tire_load_ratio"] = peak(load)
+    velocities = [outputs["damper_velocity"]] + (
+        [outputs["seat_velocity"]] if "seat_velocity" in outputs else [])
+    energy = 0.0
+    for i, (name, b, v) in enumerate(zip(vehicle.force_names, vehicle.passive_damping,
+                                         velocities)):
+        m[f"rms_{name}"] = rms(u[:, i])
+        energy += float(np.sum(b * v * v - u[:, i] * v) * dt)
+    m["damper_energy"] = energy
+    return m

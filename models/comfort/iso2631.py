@@ -82,6 +82,12 @@ class WeightingFilter:
         phi, gamma1, gamma2 = _foh(self.A, self.B, _check_dt(dt))
         return phi, gamma1 - gamma2 + phi @ gamma2, self.C.copy(), self.D + self.C @ gamma2
 
+    def rest_state(self, a0: float, dt: float) -> np.ndarray:
+        """The state ``x̃_0 = −Γ2·a_0`` of :meth:`discretize`'s form for a filter at rest
+        (``x_0 = 0``) whose input starts at ``a0``."""
+        _, _, gamma2 = _foh(self.A, self.B, _check_dt(dt))
+        return -gamma2[:, 0] * a0
+
     def apply(self, a: np.ndarray, dt: float) -> np.ndarray:
         """Weighted acceleration a_w [m/s²] of samples `a` [m/s²] taken every `dt` [s].
 

@@ -38,6 +38,13 @@ class Damper(ABC):
     def __init__(self, params):
         self.params = params
 
+    def __eq__(self, other) -> bool:
+        """Dampers are values: the same model with equal parameters is the same damper."""
+        return type(other) is type(self) and other.params == self.params
+
+    def __hash__(self) -> int:
+        return hash((type(self).__qualname__, self.params))
+
     @property
     def nz(self) -> int:
         return len(self.state_names)

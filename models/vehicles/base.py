@@ -264,6 +264,13 @@ class Vehicle(ABC):
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
+    def __eq__(self, other) -> bool:
+        """Vehicles are values: the same model with equal parameters is the same vehicle."""
+        return type(other) is type(self) and other.params == self.params
+
+    def __hash__(self) -> int:
+        return hash((type(self).__qualname__, self.params))
+
 
 OUTPUT_UNITS = {
     "body_acc": "m/s^2",

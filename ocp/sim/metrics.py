@@ -1,16 +1,28 @@
-"""Ride-comfort and road-holding metrics of a simulated run (DESIGN.md §6).
+"""Ride-comfort and road-holding metrics of a run (DESIGN.md §6), accumulated sample by
+sample.
 
 All are computed over the whole run from samples every ``dt`` seconds, in SI units:
 
 * ``rms_<acc>`` / ``peak_<acc>`` — body (and seat) acceleration [m/s²];
 * ``rms_weighted_acc`` — ISO 2631-1 Wk-weighted RMS of the comfort acceleration
   (the seat's on a seat model, else the body's) [m/s²];
-* ``vdv`` — vibration dose value ``(∫ a_w⁴ dt)^¼`` of the same signal [m/s^1.75];
+* ``vdv`` — vibration dose value ``(∫ a_w⁴ dt)^¼`` of the same signal [m/s^1.75]
+  (trapezoid rule);
 * ``rms_tire_deflection``, ``rms_suspension_travel`` (and peaks) [m];
 * ``rms_dynamic_tire_load_ratio`` — RMS dynamic tyre load / static tyre load [–];
 * ``rms_<force>`` — applied controllable force [N];
 * ``damper_energy`` — energy dissipated by the suspension damper(s), passive part
   included: ``Σ_i ∫ (b_i v_i² − u_i v_i) dt`` [J] (rectangle rule).
+
+They are defined once, as a **streaming accumulator** (:func:`metric_accumulator`): a
+CasADi step ``m_next = step(m, y_k, u_k)`` that keeps sums of squares and fourth powers,
+peaks, the sample count and the Wk filter's state. The compiled closed loop runs it inside
+its sample (:mod:`ocp.sim.assembly`), so a run's metrics cost no pass over its arrays and a
+batch needs no time series at all; :func:`compute_metrics` runs the same accumulator over
+recorded arrays (the bound's trajectory, a stepped run). Sums are accumulated in blocks of
+:data:`BLOCK` samples added to a running total (error ~√N·ε instead of N·ε). The Wk filter
+is the exact first-order-hold response of :meth:`models.comfort.WeightingFilter.discretize`
+from rest.
 
 :func:`ride_cost_of` is the quadratic ride cost of :class:`controllers.ride_cost.RideCost`
 summed over a run: the objective of the output LQR, the MPC and the clairvoyant bound,
@@ -18,20 +30,166 @@ so that any run can be compared with them.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
 import numpy as np
 
 from controllers.ride_cost import RideCost
-from models.comfort import rms, vdv, wk_filter
+from models.comfort import wk_filter
+from ocp.codegen.kernel import build_loop
 
-__all__ = ["compute_metrics", "ride_cost_of"]
+__all__ = ["BLOCK", "MetricAccumulator", "metric_accumulator", "compute_metrics",
+           "ride_cost_of"]
+
+#: samples per block of the accumulated sums
+BLOCK = 1024
 
 
-def _peak(x: np.ndarray) -> float:
-    return float(np.max(np.abs(x)))
+@dataclass(frozen=True, eq=False)
+class MetricAccumulator:
+    """The metrics of a vehicle's runs at one sample time, as a streaming accumulator.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The metrics, in the order :meth:`finish` returns them.
+    state0 : ndarray
+        The accumulator before the first sample.
+    step : casadi.Function
+        ``metric_step(m, y, u) -> m_next`` for the outputs ``y`` (ordered as
+        ``vehicle.output_names``) and applied forces ``u`` of one sample.
+    dt : float
+        Sample time [s].
+    """
+
+    names: tuple
+    state0: np.ndarray
+    step: ca.Function
+    dt: float
+    _layout: tuple  # (name, kind, slot): kind "rms", "peak", "wrms", "vdv", "energy"
+
+    @property
+    def size(self) -> int:
+        return self.state0.size
+
+    def finish(self, m) -> dict:
+        """The metrics from the accumulator ``m`` after a run."""
+        m = np.asarray(m, dtype=float).reshape(-1)
+        n = m[0]
+        out = {}
+        for name, kind, slot in self._layout:
+            if kind == "peak":
+                out[name] = float(m[slot])
+                continue
+            total = m[slot] + m[slot + 1]
+            if kind in ("rms", "wrms"):
+                out[name] = float(np.sqrt(total / n))
+            elif kind == "vdv":  # ∫ a_w⁴ dt by the trapezoid rule: ends at half weight
+                ends = 0.5 * (m[slot + 2] + m[slot + 3]) if n > 1 else total
+                out[name] = float((self.dt * (total - ends)) ** 0.25)
+            else:  # energy
+                out[name] = float(total * self.dt)
+        return out
 
 
-def compute_metrics(vehicle, outputs: dict, u: np.ndarray, dt: float) -> dict:
-    """Metrics of one run.
+class _Slots:
+    """The accumulator's entries (scalar symbols, with their start values) and updates."""
+
+    def __init__(self):
+        self.sym, self.init, self.update = [], [], {}
+        self.count = self.take(1)[0]
+        self.first = self.count == 0
+        self.flush = ca.fmod(self.count + 1.0, BLOCK) == 0  # this sample closes a block
+        self.update[0] = self.count + 1.0
+
+    def take(self, k: int) -> list:
+        new = [ca.SX.sym(f"m{len(self.sym) + i}") for i in range(k)]
+        self.sym += new
+        self.init += [0.0] * k
+        return new
+
+    def add_sum(self, x) -> int:
+        """A blocked sum of ``x``: two entries, the total and the open block."""
+        total, block = self.take(2)
+        grown = block + x
+        i = len(self.sym) - 2
+        self.update[i] = ca.if_else(self.flush, total + grown, total)
+        self.update[i + 1] = ca.if_else(self.flush, 0.0, grown)
+        return i
+
+    def add_peak(self, x) -> int:
+        (peak,) = self.take(1)
+        i = len(self.sym) - 1
+        self.update[i] = ca.fmax(peak, ca.fabs(x))
+        return i
+
+    def function(self, y, u) -> ca.Function:
+        m = ca.vertcat(*self.sym)
+        m_next = ca.vertcat(*[self.update[i] for i in range(len(self.sym))])
+        f = ca.Function("metric_step", [m, y, u], [m_next], ["m", "y", "u"], ["m_next"])
+        assert not f.has_free()
+        return f
+
+
+def _wk_filter(slots: _Slots, a, dt: float):
+    """The Wk-weighted acceleration of this sample and the filter's update:
+    ``x̃_{k+1} = Ad x̃_k + Bd a_k``, ``a_w = Cd x̃_k + Dd a_k``, from rest
+    (``x̃_0 = −Γ2 a_0``, :meth:`~models.comfort.WeightingFilter.rest_state`)."""
+    wk = wk_filter()
+    ad, bd, cd, dd = wk.discretize(dt)
+    state = slots.take(ad.shape[0])
+    start = len(slots.sym) - ad.shape[0]
+    rest = ca.DM(wk.rest_state(1.0, dt)) * a
+    xf = ca.if_else(slots.first, rest, ca.vertcat(*state))
+    for i, e in enumerate(ca.vertsplit(ca.mtimes(ca.DM(ad), xf) + ca.DM(bd[:, 0]) * a)):
+        slots.update[start + i] = e
+    return ca.mtimes(ca.DM(cd), xf)[0] + float(dd[0, 0]) * a
+
+
+@lru_cache(maxsize=32)
+def metric_accumulator(vehicle, dt: float) -> MetricAccumulator:
+    """The streaming metrics of ``vehicle``'s runs sampled every ``dt`` [s]."""
+    names = list(vehicle.output_names)
+    y, u = ca.SX.sym("y", len(names)), ca.SX.sym("u", vehicle.nu)
+    sig = {name: y[i] for i, name in enumerate(names)}
+    slots, layout = _Slots(), []
+    for acc in ("seat_acc", "body_acc"):
+        if acc in sig:
+            layout += [(f"rms_{acc}", "rms", slots.add_sum(sig[acc] ** 2)),
+                       (f"peak_{acc}", "peak", slots.add_peak(sig[acc]))]
+    a_w = _wk_filter(slots, sig[vehicle.comfort_output], dt)
+    layout.append(("rms_weighted_acc", "wrms", slots.add_sum(a_w ** 2)))
+    power4 = a_w ** 4
+    vdv = slots.add_sum(power4)
+    first_end, last_end = slots.take(2)  # a_w⁴ of the first and of the latest sample
+    slots.update[vdv + 2] = ca.if_else(slots.first, power4, first_end)
+    slots.update[vdv + 3] = power4
+    layout.append(("vdv", "vdv", vdv))
+    for name in ("tire_deflection", "suspension_travel", "seat_travel"):
+        if name in sig:
+            layout += [(f"rms_{name}", "rms", slots.add_sum(sig[name] ** 2)),
+                       (f"peak_{name}", "peak", slots.add_peak(sig[name]))]
+    load = sig["tire_load"] / vehicle.static_tire_load
+    layout += [("rms_dynamic_tire_load_ratio", "rms", slots.add_sum(load ** 2)),
+               ("peak_dynamic_tire_load_ratio", "peak", slots.add_peak(load))]
+    velocities = [sig["damper_velocity"]] + ([sig["seat_velocity"]] if "seat_velocity" in sig
+                                             else [])
+    power = 0.0
+    for i, (name, b, v) in enumerate(zip(vehicle.force_names, vehicle.passive_damping,
+                                         velocities)):
+        layout.append((f"rms_{name}", "rms", slots.add_sum(u[i] ** 2)))
+        power = power + b * v * v - u[i] * v
+    layout.append(("damper_energy", "energy", slots.add_sum(power)))
+    return MetricAccumulator(names=tuple(n for n, _, _ in layout),
+                             state0=np.array(slots.init, dtype=float),
+                             step=slots.function(y, u), dt=dt, _layout=tuple(layout))
+
+
+def compute_metrics(vehicle, outputs: dict, u: np.ndarray, dt: float, *, backend: str = "auto",
+                    cache_dir=None) -> dict:
+    """The metrics of a recorded run: :func:`metric_accumulator` over its arrays.
 
     Parameters
     ----------
@@ -43,32 +201,32 @@ def compute_metrics(vehicle, outputs: dict, u: np.ndarray, dt: float) -> dict:
         Applied controllable forces [N].
     dt : float
         Sample time [s].
+    backend, cache_dir
+        Of the compiled accumulator loop (:func:`ocp.codegen.kernel.build_loop`).
     """
-    m = {}
-    for acc in ("seat_acc", "body_acc"):
-        if acc in outputs:
-            m[f"rms_{acc}"] = rms(outputs[acc])
-            m[f"peak_{acc}"] = _peak(outputs[acc])
-    a = outputs[vehicle.comfort_output]
-    a_w = wk_filter().apply(a, dt)
-    m["rms_weighted_acc"] = rms(a_w)
-    m["vdv"] = vdv(a_w, dt)
-    for name in ("tire_deflection", "suspension_travel", "seat_travel"):
-        if name in outputs:
-            m[f"rms_{name}"] = rms(outputs[name])
-            m[f"peak_{name}"] = _peak(outputs[name])
-    load = outputs["tire_load"] / vehicle.static_tire_load
-    m["rms_dynamic_tire_load_ratio"] = rms(load)
-    m["peak_dynamic_tire_load_ratio"] = _peak(load)
-    velocities = [outputs["damper_velocity"]] + (
-        [outputs["seat_velocity"]] if "seat_velocity" in outputs else [])
-    energy = 0.0
-    for i, (name, b, v) in enumerate(zip(vehicle.force_names, vehicle.passive_damping,
-                                         velocities)):
-        m[f"rms_{name}"] = rms(u[:, i])
-        energy += float(np.sum(b * v * v - u[:, i] * v) * dt)
-    m["damper_energy"] = energy
-    return m
+    acc = metric_accumulator(vehicle, dt)
+    u = np.asarray(u, dtype=float).reshape(-1, vehicle.nu)
+    table = np.column_stack([np.asarray(outputs[k], dtype=float) for k in vehicle.output_names]
+                            + [u])
+    loop = _array_loop(acc, backend, cache_dir)
+    _, m = loop.run(acc.state0, table, outputs=False)
+    return acc.finish(m)
+
+
+def _array_loop(acc: MetricAccumulator, backend: str, cache_dir):
+    """The accumulator as a loop step over rows ``[y_k, u_k]`` of a table, compiled once."""
+    key = (acc, backend, str(cache_dir))
+    if key not in _ARRAY_LOOPS:
+        ny = acc.step.size1_in(1)
+        m, q = ca.SX.sym("m", acc.size), ca.SX.sym("q", ny + acc.step.size1_in(2))
+        step = ca.Function("metrics_over_arrays", [m, q],
+                           [acc.step(m, q[:ny], q[ny:]), ca.DM(0, 1)], ["s", "q"], ["s_next", "r"])
+        _ARRAY_LOOPS[key] = build_loop(step, "metrics_over_arrays", q.size1(), backend=backend,
+                                       cache_dir=cache_dir).loop
+    return _ARRAY_LOOPS[key]
+
+
+_ARRAY_LOOPS: dict = {}
 
 
 def ride_cost_of(result, cost: RideCost | None, vehicle) -> float:

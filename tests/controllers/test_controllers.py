@@ -2,7 +2,7 @@
 import control
 import numpy as np
 import pytest
-from scenarios import dissipative_clip
+from tests.scenarios import dissipative_clip
 
 from controllers import ADD, LQR, SHADD, Groundhook, Hybrid, OutputLQR, Skyhook, lqr_gain
 from controllers.base import NumericController

@@ -8,7 +8,7 @@ from controllers import Passive
 from controllers.fuzzy.rules import CORRECTED_RULES, LABELS, RULES, TABLE_6_1_AS_PRINTED
 from controllers.fuzzy import (to_skfuzzy, FuzzyController, FuzzySettings, exact_mamdani, rule_matrix,
                                smooth_surface, smooth_surface_numpy, surface_grid)
-from conftest import ODD_ATOL, SKFUZZY_ATOL, SMOOTH_MAX_DEV, SMOOTH_RMS_DEV
+from tests.conftest import ODD_ATOL, SKFUZZY_ATOL, SMOOTH_MAX_DEV, SMOOTH_RMS_DEV
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar, QuarterCarSeat
 from ocp.sim.simulate import simulate

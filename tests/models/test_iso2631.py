@@ -6,7 +6,7 @@ from scipy.linalg import solve_continuous_lyapunov
 from scipy.signal import cont2discrete, lsim
 
 from models.comfort import rms, vdv, wd_filter, weighted_rms, wk_filter
-from conftest import TABLE_RTOL, SIM_RTOL
+from tests.conftest import TABLE_RTOL, SIM_RTOL
 
 
 # ISO 2631-1:1997 Table 3, band-limited weighting factors at nominal 1/3-octave centres.

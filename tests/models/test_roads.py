@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
-from conftest import HARMONIC_RTOL, PSD_BAND_RTOL
+from tests.conftest import HARMONIC_RTOL, PSD_BAND_RTOL
 from models.roads import (
     ISO_GD0,
     N0,

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from conftest import FINER_DT_RTOL, FIXED_DAMPING_RTOL, LOCAL_OPTIMA_RTOL, REPLAY_RTOL
+from tests.conftest import FINER_DT_RTOL, FIXED_DAMPING_RTOL, LOCAL_OPTIMA_RTOL, REPLAY_RTOL
 from controllers import OutputLQR, Passive, Skyhook
 from controllers.ride_cost import RideCost
 from models.actuators.ideal import SemiActiveActuator

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import MR_FORCE_RTOL, MR_STATE_RTOL, RODAS4_RATIO_MIN
+from tests.conftest import MR_FORCE_RTOL, MR_STATE_RTOL, RODAS4_RATIO_MIN
 from controllers.passive import Passive
 from controllers.skyhook import Skyhook
 from models.actuators.ideal import SemiActiveActuator

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import EXACT_VS_SCIPY_RTOL, RK4_VS_EXACT_RTOL, STEADY_STATE_RTOL
+from tests.conftest import EXACT_VS_SCIPY_RTOL, RK4_VS_EXACT_RTOL, STEADY_STATE_RTOL
 from controllers import Passive
 from models.roads import ISO8608Road, SineRoad, StepRoad
 from models.vehicles import QuarterCar, QuarterCarSeat

@@ -6,7 +6,7 @@ import json
 import control
 import numpy as np
 import pytest
-from scenarios import THESIS_ROADS, numpy_closed_loop, rms
+from tests.scenarios import THESIS_ROADS, numpy_closed_loop, rms
 
 from controllers.fuzzy import smooth_surface_numpy
 from models.vehicles import QuarterCar, QuarterCarSeat
