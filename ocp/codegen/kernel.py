@@ -23,6 +23,7 @@ cores.
 """
 from __future__ import annotations
 
+import _ctypes
 import ctypes
 import os
 import time
@@ -130,9 +131,8 @@ class LoopKernel:
     cache_hit : bool
     """
 
-    def __init__(self, library: Path, name: str, sizes: LoopSizes, cache_hit: bool):
-        self.library, self.sizes, self.cache_hit = library, sizes, cache_hit
-        lib = ctypes.CDLL(str(library))
+    def __init__(self, lib: ctypes.CDLL, library: Path, name: str, sizes: LoopSizes):
+        self.library, self.sizes, self.cache_hit = library, sizes, False
         self._run = getattr(lib, f"{name}_run")
         self._run.argtypes = [ctypes.c_long, _P, _P, _P, _P]
         self._batch = getattr(lib, f"{name}_batch")
@@ -256,10 +256,17 @@ class LoopBuild:
 
 
 def _load(library: Path, name: str, sizes: LoopSizes):
+    """``(LoopKernel, None)``, or ``(None, reason)`` with the library unloaded again (the
+    loader would otherwise hand the same stale object back for the rebuilt file)."""
     try:
-        return LoopKernel(library, name, sizes, cache_hit=False), None
-    except (OSError, AttributeError) as exc:
-        return None, str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        lib = ctypes.CDLL(str(library))
+    except OSError as exc:
+        return None, str(exc).splitlines()[0]
+    try:
+        return LoopKernel(lib, library, name, sizes), None
+    except AttributeError as exc:
+        _ctypes.dlclose(lib._handle)
+        return None, str(exc).splitlines()[0]
 
 
 def build_loop(step: ca.Function, name: str, qstep: int, *, backend: str = "auto",

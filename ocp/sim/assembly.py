@@ -18,18 +18,20 @@ One sample of the closed loop, ``closed_loop_step(x, c, a, w0, w1)``:
    integrated together, ``substeps`` steps of the integrator's :meth:`ode_step` per
    sample (the damper states are stiff: the default integrator is the L-stable Rodas4).
 
-:func:`horizon_function` maps that step over ``N`` samples with ``mapaccum`` into ONE
-whole-horizon function, which :mod:`ocp.codegen` compiles to C.
+:func:`loop_step` makes that step, with the run's metrics accumulated inside it, the step
+of a generated C loop (:mod:`ocp.codegen.kernel`).
 :func:`plant_function` is the same loop without the controller (stepping mode).
 Every function also returns each actuator's ``command``: the damping coefficient an
 ideal actuator applies [N·s/m], the voltage an MR damper is sent [V].
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
-__all__ = ["closed_loop_step", "plant_function", "horizon_function", "actuator_state0",
+__all__ = ["closed_loop_step", "plant_function", "loop_step", "LoopLayout", "actuator_state0",
            "has_continuous", "coupled_rhs", "coupled_forces", "coupled_substep"]
 
 
@@ -233,29 +235,47 @@ def closed_loop_step(vehicle, actuators, law, integrator, dt: float,
     return f
 
 
-def horizon_function(step: ca.Function, n_steps: int) -> ca.Function:
-    """``closed_loop(x0, c0, a0, W0, W1) -> (X, C, A, Y, U, Ud, Command)`` over ``n_steps``
-    samples.
+@dataclass(frozen=True)
+class LoopLayout:
+    """Where each quantity sits in a :func:`loop_step`'s state ``s`` and per-sample
+    output ``r`` (slices into them)."""
 
-    ``W0``/``W1`` are ``1×N`` rows of the road at the start/end of each sample; ``X``
-    holds ``x_1 … x_N`` column-wise, ``Y``, ``U``, ``Ud`` and ``Command`` the outputs,
-    forces and actuator commands at ``t_0 … t_{N−1}``. An empty law or actuator state is
-    left out of the ``mapaccum`` (CasADi builds an empty accumulator far more slowly).
+    x: slice
+    c: slice
+    a: slice
+    m: slice
+    r_x: slice
+    r_y: slice
+    r_u: slice
+    r_ud: slice
+    r_cmd: slice
+
+
+def loop_step(step: ca.Function, metric_step: ca.Function):
+    """The closed loop's sample as a loop step of :mod:`ocp.codegen.kernel`, with the run's
+    metrics accumulated inside it.
+
+    ``closed_loop_sample(s, q) -> (s_next, r)`` with the carried state ``s = [x; c; a; m]``
+    (car, law, actuators, metric accumulator), the road ``q = [w_k, w_{k+1}]`` and the
+    sample's record ``r = [x_k; y_k; u_k; u*_k; command_k]``; ``metric_step(m, y, u)`` is
+    :attr:`ocp.sim.metrics.MetricAccumulator.step`.
+
+    Returns
+    -------
+    (casadi.Function, LoopLayout)
     """
-    kept = [i for i in (0, 1, 2) if step.size1_in(i) > 0]
-    sx = [ca.SX.sym(step.name_in(i), step.size1_in(i)) for i in range(5)]
-    out = step(*sx)
-    inner = ca.Function("closed_loop_sample", [sx[i] for i in kept] + sx[3:],
-                        [out[i] for i in kept] + list(out[3:]))
-    mapped = inner.mapaccum("closed_loop_map", n_steps, list(range(len(kept))),
-                            list(range(len(kept))))
-    x0 = ca.MX.sym("x0", step.size1_in(0))
-    c0 = ca.MX.sym("c0", step.size1_in(1))
-    a0 = ca.MX.sym("a0", step.size1_in(2))
-    w0, w1 = ca.MX.sym("W0", 1, n_steps), ca.MX.sym("W1", 1, n_steps)
-    res = mapped(*[(x0, c0, a0)[i] for i in kept], w0, w1)
-    accumulated = iter(res[:len(kept)])
-    states = [next(accumulated) if i in kept else ca.MX(0, n_steps) for i in (0, 1, 2)]
-    return ca.Function("closed_loop", [x0, c0, a0, w0, w1], states + list(res[len(kept):]),
-                       ["x0", "c0", "a0", "W0", "W1"],
-                       ["X", "C", "A", "Y", "U", "U_demand", "Command"])
+    sizes = [step.size1_in(i) for i in range(3)] + [metric_step.size1_in(0)]
+    s, q = ca.SX.sym("s", sum(sizes)), ca.SX.sym("q", 2)
+    cuts = np.cumsum([0] + sizes)
+    x, c, a, m = (s[int(cuts[i]):int(cuts[i + 1])] for i in range(4))
+    x_next, c_next, a_next, y, u, ud, command = step(x, c, a, q[0], q[1])
+    m_next = metric_step(m, y, u)
+    r = ca.vertcat(x, y, u, ud, command)
+    f = ca.Function("closed_loop_sample", [s, q], [ca.vertcat(x_next, c_next, a_next, m_next), r],
+                    ["s", "q"], ["s_next", "r"])
+    assert not f.has_free()
+    ny, nu = y.size1(), u.size1()
+    rc = np.cumsum([0, x.size1(), ny, nu, nu, nu])
+    layout = LoopLayout(*(slice(int(cuts[i]), int(cuts[i + 1])) for i in range(4)),
+                        *(slice(int(rc[i]), int(rc[i + 1])) for i in range(5)))
+    return f, layout

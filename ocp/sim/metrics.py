@@ -35,6 +35,7 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import cdf2rdf
 
 from controllers.ride_cost import RideCost
 from models.comfort import wk_filter
@@ -99,10 +100,12 @@ class _Slots:
 
     def __init__(self):
         self.sym, self.init, self.update = [], [], {}
-        self.count = self.take(1)[0]
+        self.count, left = self.take(2)  # samples so far; samples left in the open block
+        self.init[1] = float(BLOCK)
         self.first = self.count == 0
-        self.flush = ca.fmod(self.count + 1.0, BLOCK) == 0  # this sample closes a block
+        self.flush = left == 1  # this sample closes a block
         self.update[0] = self.count + 1.0
+        self.update[1] = ca.if_else(self.flush, float(BLOCK), left - 1.0)
 
     def take(self, k: int) -> list:
         new = [ca.SX.sym(f"m{len(self.sym) + i}") for i in range(k)]
@@ -136,16 +139,22 @@ class _Slots:
 def _wk_filter(slots: _Slots, a, dt: float):
     """The Wk-weighted acceleration of this sample and the filter's update:
     ``x̃_{k+1} = Ad x̃_k + Bd a_k``, ``a_w = Cd x̃_k + Dd a_k``, from rest
-    (``x̃_0 = −Γ2 a_0``, :meth:`~models.comfort.WeightingFilter.rest_state`)."""
+    (``x̃_0 = −Γ2 a_0``, :meth:`~models.comfort.WeightingFilter.rest_state`), in the real
+    modal coordinates ``x̃ = V z`` of ``Ad`` (2×2 blocks: a quarter of the dense products)."""
     wk = wk_filter()
     ad, bd, cd, dd = wk.discretize(dt)
-    state = slots.take(ad.shape[0])
-    start = len(slots.sym) - ad.shape[0]
-    rest = ca.DM(wk.rest_state(1.0, dt)) * a
-    xf = ca.if_else(slots.first, rest, ca.vertcat(*state))
-    for i, e in enumerate(ca.vertsplit(ca.mtimes(ca.DM(ad), xf) + ca.DM(bd[:, 0]) * a)):
+    lam, vec = np.linalg.eig(ad)
+    blocks, V = cdf2rdf(lam, vec)
+    Vi = np.linalg.inv(V)
+    nf = ad.shape[0]
+    state = slots.take(nf)
+    start = len(slots.sym) - nf
+    rest = ca.DM(Vi @ wk.rest_state(1.0, dt)) * a
+    z = ca.if_else(slots.first, rest, ca.vertcat(*state))
+    update = ca.mtimes(ca.sparsify(ca.DM(blocks)), z) + ca.DM(Vi @ bd[:, 0]) * a
+    for i, e in enumerate(ca.vertsplit(update)):
         slots.update[start + i] = e
-    return ca.mtimes(ca.DM(cd), xf)[0] + float(dd[0, 0]) * a
+    return ca.mtimes(ca.DM(cd @ V), z)[0] + float(dd[0, 0]) * a
 
 
 @lru_cache(maxsize=32)

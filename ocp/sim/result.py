@@ -57,15 +57,16 @@ class SimulationResult:
 
     @classmethod
     def of_run(cls, vehicle, actuators, *, t, x, road, y, u, u_demand, commands, dt: float,
-               info: dict) -> "SimulationResult":
+               info: dict, metrics: dict | None = None) -> "SimulationResult":
         """A result from a run's sampled arrays: the outputs ``y`` (columns ordered as
-        ``vehicle.output_names``) named, the metrics computed, the names taken from the
-        vehicle and its actuators."""
+        ``vehicle.output_names``) named, the metrics computed (unless the run accumulated
+        them: ``metrics``), the names taken from the vehicle and its actuators."""
         outputs = {name: y[:, i] for i, name in enumerate(vehicle.output_names)}
         return cls(t=t, x=x, road=road, outputs=outputs, u=u, u_demand=u_demand,
                    commands=commands, command_names=tuple(a.command_name for a in actuators),
                    state_names=vehicle.state_names, force_names=vehicle.force_names,
-                   metrics=compute_metrics(vehicle, outputs, u, dt), info=info,
+                   metrics=metrics if metrics is not None else
+                   compute_metrics(vehicle, outputs, u, dt), info=info,
                    comfort_output=vehicle.comfort_output)
 
     @property

@@ -2,16 +2,12 @@
 
 Two modes give the same trajectories for the same law:
 
-* ``horizon`` — the whole run is one compiled CasADi function (``mapaccum`` of the
-  closed-loop step), evaluated in one call;
+* ``horizon`` — the whole run in one call of the compiled loop (:mod:`ocp.sim.engine`:
+  the closed-loop sample, metrics included, in a generated C loop), which writes the
+  record straight into one numpy array;
 * ``stepping`` — the compiled one-sample plant (actuators + integrator) is driven from
   Python, so a controller that is not a CasADi expression (a
   :class:`~controllers.base.NumericController` such as an OSQP MPC) can be in the loop.
-
-A run longer than :data:`HORIZON_CHUNK` samples calls one compiled function of that
-many samples again and again, the state carried over (the same arithmetic, so the same
-numbers): CasADi's ``mapaccum`` graph costs time and memory to build that grow faster
-than its length (``benchmarks/README.md``), and one library then serves every long run.
 
 Before anything large is allocated, a run is refused (``ValueError``, one line) if its
 arrays would not fit in the memory available (:func:`run_memory`).
@@ -19,6 +15,7 @@ arrays would not fit in the memory available (:func:`run_memory`).
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 
 import numpy as np
 from tqdm import tqdm
@@ -28,15 +25,15 @@ from controllers.passive import Passive
 from models._validation import check_memory, check_positive, format_bytes
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.sim.assembly import (actuator_state0, closed_loop_step, has_continuous, horizon_function,
-                             plant_function)
-from ocp.codegen import build, build_cached, generated_source
+from ocp.codegen import build
+from ocp.codegen.kernel import VM_CHUNK
 from ocp.integrators import get_integrator
+from ocp.sim.assembly import actuator_state0, has_continuous, plant_function
+from ocp.sim.engine import compiled_loop, run_loop
 from ocp.sim.result import SimulationResult
 from ocp.sim.stability import check_step_size
 
-__all__ = ["simulate", "SimulationError", "MR_SUBSTEP", "MIN_SUBSTEP", "HORIZON_CHUNK",
-           "run_memory"]
+__all__ = ["simulate", "SimulationError", "MR_SUBSTEP", "MIN_SUBSTEP", "run_memory"]
 
 #: default largest integrator step [s] inside a sample when an MR damper is in the loop
 #: (quarter car + Spencer, ISO C, Rodas4: 3e-6 relative RMS error in body acceleration
@@ -47,21 +44,18 @@ MR_SUBSTEP = 1e-4
 #: only cost: the substeps are unrolled into the compiled sample (about 6 ms of C
 #: compilation and 0.1 MB of memory each, measured: 10 000 take a minute and 1 GB)
 MIN_SUBSTEP = 1e-6
-#: samples per compiled whole-horizon call (longer runs call it repeatedly)
-HORIZON_CHUNK = 50_000
-
-#: doubles per sample alive besides the state, output and force arrays: time, road
-#: samples (+ the harmonic ISO road's complex buffer under them), the result's road copy
-_KEPT_PER_SAMPLE = 4
-#: the largest transient on top of them, doubles per sample: the metrics' Wk filter (7
-#: measured). Sampling the road peaks earlier, before the run's arrays exist, and lower
-#: (13 doubles per sample for the harmonic ISO 8608 road, the others 3-4).
-_TRANSIENT_PER_SAMPLE = 8
+#: doubles per sample alive besides the record (states, outputs, forces, commands): time,
+#: road samples, the result's road copy
+_KEPT_PER_SAMPLE = 3
+#: the largest transient on top of them, doubles per sample: sampling the harmonic ISO
+#: road (its chirp-z buffers, before the record exists), or in stepping mode the metrics'
+#: table of the recorded arrays
+_TRANSIENT_PER_SAMPLE = 10
 #: a NumericController's per-sample solve time: a Python float in a list
 _SOLVE_TIME_BYTES = 32
-#: building the mapaccum graph of one compiled call [bytes per sample] (30 MB measured
-#: at HORIZON_CHUNK)
-_GRAPH_BYTES_PER_SAMPLE = 1024
+#: the virtual machine's mapaccum per sample of a chunk: its output DMs and their copies,
+#: and its graph [bytes] (1 kB measured per sample)
+_VM_BYTES_PER_SAMPLE = 1024
 
 
 class SimulationError(RuntimeError):
@@ -118,30 +112,24 @@ def _choose_integration(vehicle, actuators, integrator, substeps, dt):
     return scheme, int(substeps)
 
 
-def run_memory(vehicle, n: int, *, law_states: int = 0, actuator_states: int = 0,
-               controller_bytes: int = 0, mode: str = "horizon") -> int:
+def run_memory(vehicle, n: int, *, controller_bytes: int = 0, mode: str = "horizon") -> int:
     """Peak bytes [B] a run of ``n`` samples allocates (an estimate, counted array by array).
 
-    The result's arrays (states, outputs, applied and demanded forces, commands, time,
-    road) stay; the largest transient on top of them is the metrics' Wk filter; in
-    ``horizon`` mode each compiled call (at most :data:`HORIZON_CHUNK` samples) also holds
-    CasADi's output DMs (every state — car, law ``law_states``, actuators
-    ``actuator_states`` — and output per sample) and their numpy copies, and building its
-    graph costs about 1 kB per sample. ``controller_bytes`` is a numeric controller's own
-    need (an MPC's condensed matrices); in ``stepping`` mode each sample's solve time is
-    also kept. Measured resident peaks are 0.65-0.95 of the estimate for 10⁴-2·10⁶
-    samples, plus the few tens of MB a run needs whatever its length.
+    The record (states, outputs, applied and demanded forces, commands), time and road
+    stay; the largest transient on top of them is sampling the road (or, stepping, the
+    metrics' table); without a C compiler the virtual machine's chunks of
+    :data:`~ocp.codegen.kernel.VM_CHUNK` samples add their DMs and graph.
+    ``controller_bytes`` is a numeric controller's own need (an MPC's condensed
+    matrices); in ``stepping`` mode each sample's solve time is also kept.
     """
-    nx, ny, nu, na = vehicle.nx, len(vehicle.output_names), vehicle.nu, actuator_states
+    nx, ny, nu = vehicle.nx, len(vehicle.output_names), vehicle.nu
     per_sample = 8 * (nx + ny + 3 * nu + _KEPT_PER_SAMPLE + _TRANSIENT_PER_SAMPLE)
     if mode == "horizon":
-        length = min(n, HORIZON_CHUNK)
-        dm = 8 * (2 + 2 * (nx + law_states + na + ny + 3 * nu))  # road in, outputs out ×2
-        return n * per_sample + length * (dm + _GRAPH_BYTES_PER_SAMPLE)
+        return n * per_sample + min(n, VM_CHUNK) * _VM_BYTES_PER_SAMPLE
     return n * (per_sample + _SOLVE_TIME_BYTES) + controller_bytes
 
 
-def _check_memory(vehicle, actuators, controller, n, dt, mode, law) -> None:
+def _check_memory(vehicle, actuators, controller, n, dt, mode) -> None:
     """Refuse a run that would not fit in memory, before allocating it."""
     own = 0
     if isinstance(controller, NumericController):
@@ -149,15 +137,26 @@ def _check_memory(vehicle, actuators, controller, n, dt, mode, law) -> None:
         # (a NumericController without the method needs nothing of its own)
         estimate = getattr(controller, "memory_bytes", None)
         own = int(estimate(vehicle, dt)) if estimate is not None else 0
-    needed = run_memory(vehicle, n, law_states=0 if law is None else law.function.size1_in(2),
-                        actuator_states=actuator_state0(actuators, dt).size,
-                        controller_bytes=own, mode=mode)
+    needed = run_memory(vehicle, n, controller_bytes=own, mode=mode)
     what = f"a run of {n:,} samples ({n * dt:g} s at dt = {dt:g} s)"
     advice = "shorten the run or use a larger dt"
     if own > needed / 2:
         what = f"{what} with {controller.label} ({format_bytes(own)} for its own matrices)"
         advice = "shorten the horizon"
     check_memory(what, needed, advice)
+
+
+def _checked_step_size(scheme, vehicle, actuators, dt, substeps) -> None:
+    """:func:`check_step_size`, once per configuration in a process."""
+    try:
+        _checked_once(scheme, vehicle, actuators, dt, substeps)
+    except TypeError:  # unhashable actuators
+        check_step_size(scheme, vehicle, actuators, dt, substeps)
+
+
+@lru_cache(maxsize=256)
+def _checked_once(scheme, vehicle, actuators, dt, substeps) -> None:
+    check_step_size(scheme, vehicle, actuators, dt, substeps)
 
 
 def _check_command_input(actuators, controller) -> None:
@@ -233,7 +232,7 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
     n = _time_grid(duration, dt)
     _check_road_resolution(road, dt)
     scheme, substeps = _choose_integration(vehicle, actuators, integrator, substeps, dt)
-    check_step_size(scheme, vehicle, actuators, dt, substeps)
+    _checked_step_size(scheme, vehicle, actuators, dt, substeps)
     _check_command_input(actuators, controller)
     if isinstance(controller, NumericController):
         mode = mode or "stepping"
@@ -249,16 +248,14 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
-    law = None if isinstance(controller, NumericController) else controller.law(vehicle, dt,
-                                                                                 actuators)
-    _check_memory(vehicle, actuators, controller, n, dt, mode, law)
+    _check_memory(vehicle, actuators, controller, n, dt, mode)
     w = road.samples(dt, n)
     x0 = vehicle.equilibrium(w[0]) if x0 is None else x0
     run = _run_horizon if mode == "horizon" else _run_stepping
-    x, y, u, ud, cmd, fallbacks, b, run_seconds = run(
-        vehicle, actuators, controller, law, scheme, substeps, dt, n, w, x0,
-        dict(backend=backend, cache_dir=cache_dir, compiler=compiler, progress=progress),
-        progress)
+    x, y, u, ud, cmd, metrics, fallbacks, (backend_used, hit, build_seconds, note), \
+        run_seconds = run(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0,
+                          dict(backend=backend, cache_dir=cache_dir, compiler=compiler,
+                               progress=progress), progress)
 
     bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1) & np.isfinite(u).all(axis=1))
     if bad.any():
@@ -269,54 +266,41 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         "vehicle": vehicle.name, "controller": controller.label, "road": road.describe(),
         "duration": n * dt, "dt": dt, "integrator": scheme.name, "substeps": substeps,
         "actuators": ", ".join(getattr(a, "label", "ideal") for a in actuators), "mode": mode,
-        "backend": b.backend, "cache_hit": b.cache_hit, "build_seconds": b.seconds,
+        "backend": backend_used, "cache_hit": hit, "build_seconds": build_seconds,
         "run_seconds": run_seconds, "fallbacks": fallbacks,
     }
-    if b.note and b.backend == "vm":
-        info["backend_note"] = b.note
+    if note and backend_used == "vm":
+        info["backend_note"] = note
     if isinstance(controller, NumericController):
         info.update(controller.run_info())
     return SimulationResult.of_run(vehicle, actuators, t=np.arange(n) * dt, x=x,
-                                   road=w[:-1].copy(),
-                                   y=y, u=u, u_demand=ud, commands=cmd, dt=dt, info=info)
+                                   road=w[:-1].copy(), y=y, u=u, u_demand=ud, commands=cmd,
+                                   dt=dt, info=info, metrics=metrics)
 
 
-def _run_horizon(vehicle, actuators, controller, law, scheme, substeps, dt, n, w, x0,
-                 build_opts, progress):
-    step = closed_loop_step(vehicle, actuators, law, scheme, dt, substeps)
-    length = min(n, HORIZON_CHUNK)
-    key = generated_source(step) + f"\nhorizon_function(step, {length})".encode()
-    b = build_cached("closed_loop", key, lambda: horizon_function(step, length), **build_opts)
+def _run_horizon(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,
+                 progress):
     start = time.perf_counter()
-    x = np.empty((n, vehicle.nx))
-    y = np.empty((n, len(vehicle.output_names)))
-    u, ud, cmd = (np.empty((n, vehicle.nu)) for _ in range(3))
-    xk, ck, ak = x0, law.c0, actuator_state0(actuators, dt)
-    for k0 in range(0, n, length):
-        m = min(length, n - k0)
-        # the last call's road is padded with its final height; the extra samples are dropped
-        w0 = np.full(length, w[n])
-        w1 = w0.copy()
-        w0[:m], w1[:m] = w[k0:k0 + m], w[k0 + 1:k0 + m + 1]
-        X, C, A, Y, U, UD, CMD = (np.array(v, dtype=float) for v in
-                                  b.function(xk, ck, ak, w0[None, :], w1[None, :]))
-        x[k0] = xk
-        x[k0 + 1:k0 + m] = X[:, :m - 1].T
-        y[k0:k0 + m], u[k0:k0 + m] = Y[:, :m].T, U[:, :m].T
-        ud[k0:k0 + m], cmd[k0:k0 + m] = UD[:, :m].T, CMD[:, :m].T
-        xk, ck, ak = X[:, m - 1], C[:, m - 1], A[:, m - 1]
-    run_seconds = time.perf_counter() - start
-    return x, y, u, ud, cmd, 0, b, run_seconds
+    loop, made = compiled_loop(vehicle, actuators, controller, scheme, dt, substeps,
+                               **build_opts)
+    rec = run_loop(loop, x0, w)
+    build = loop.build
+    # a loop this process had already is a cache hit too (no lookup at all)
+    hit, seconds = (build.cache_hit, loop.seconds) if made else \
+        (True, time.perf_counter() - start - rec.seconds)
+    return (rec.x, rec.y, rec.u, rec.u_demand, rec.commands, rec.metrics, 0,
+            (build.backend, hit, seconds, build.note), rec.seconds)
 
 
-def _run_stepping(vehicle, actuators, controller, law, scheme, substeps, dt, n, w, x0,
-                  build_opts, progress):
+def _run_stepping(vehicle, actuators, controller, scheme, substeps, dt, n, w, x0, build_opts,
+                  progress):
     b = build(plant_function(vehicle, actuators, scheme, dt, substeps), **build_opts)
     plant = b.function
     if isinstance(controller, NumericController):
         controller.start(vehicle, dt, actuators, w)
         demand = controller.step
     else:
+        law = controller.law(vehicle, dt, actuators)
         law_fn = build(law.function, **build_opts).function
         state = [law.c0]
 
@@ -341,4 +325,5 @@ def _run_stepping(vehicle, actuators, controller, law, scheme, substeps, dt, n, 
         xk = np.asarray(xn).reshape(-1)
     run_seconds = time.perf_counter() - start
     fallbacks = controller.fallback_count() if isinstance(controller, NumericController) else 0
-    return x, y, u, ud, cmd, fallbacks, b, run_seconds
+    return x, y, u, ud, cmd, None, fallbacks, (b.backend, b.cache_hit, b.seconds, b.note), \
+        run_seconds

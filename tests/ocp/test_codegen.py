@@ -9,16 +9,15 @@ import pytest
 from controllers import Passive
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
-from ocp.sim.assembly import closed_loop_step, horizon_function
 from ocp.codegen import build, cache_directory
+from ocp.sim.assembly import closed_loop_step
 from ocp.integrators import get_integrator
 from ocp.sim.simulate import simulate
 
 
-def _loop(car, n=500, dt=1e-3):
+def _loop(car, dt=1e-3):
     law = Passive(damping=1500.0).law(car, dt, car.default_actuators())
-    step = closed_loop_step(car, car.default_actuators(), law, get_integrator("zoh"), dt)
-    return horizon_function(step, n), law
+    return closed_loop_step(car, car.default_actuators(), law, get_integrator("zoh"), dt), law
 
 
 def test_compiled_c_equals_casadi_vm(tmp_path):
@@ -52,7 +51,7 @@ def test_cache_hit_then_rebuild_after_parameter_change(tmp_path):
 def test_library_is_stored_with_its_checksum(tmp_path):
     """A hit loads the library only if its bytes are the ones built (tests/ocp/test_faults.py
     spoils them)."""
-    f, _ = _loop(QuarterCar(), n=50)
+    f, _ = _loop(QuarterCar())
     built = build(f, cache_dir=tmp_path)
     checksum = built.path.with_name(built.path.name + ".sha256")
     assert checksum.read_text() == hashlib.sha256(built.path.read_bytes()).hexdigest()
@@ -66,16 +65,16 @@ def test_cache_directory_precedence(tmp_path, monkeypatch):
 
 
 def test_no_compiler_falls_back_to_vm_with_warning(tmp_path):
-    f, law = _loop(QuarterCar(), n=50)
+    f, law = _loop(QuarterCar())
     with pytest.warns(RuntimeWarning, match="no C compiler found"):
         b = build(f, cache_dir=tmp_path, compiler="no-such-cc-here")
     assert b.backend == "vm" and "no C compiler" in b.note
     with pytest.raises(RuntimeError, match="no C compiler"):
         build(f, cache_dir=tmp_path, compiler="no-such-cc-here", backend="c")
     ref = build(f, cache_dir=tmp_path)
-    w = np.zeros((1, 50)) + 0.01
-    for a, b_ in zip(b.function(np.zeros(4), law.c0, [], w, w),
-                     ref.function(np.zeros(4), law.c0, [], w, w)):
+    x = np.array([0.01, 0.2, 0.005, -0.3])
+    for a, b_ in zip(b.function(x, law.c0, [], 0.01, 0.012),
+                     ref.function(x, law.c0, [], 0.01, 0.012)):
         np.testing.assert_array_equal(np.array(a), np.array(b_))
 
 

@@ -130,10 +130,15 @@ def test_mpc_memory_estimate_covers_its_matrices():
     assert peak <= mpc.memory_bytes(car, 1e-3) <= 2 * peak
 
 
-def test_long_runs_reuse_one_compiled_chunk_with_the_same_numbers(monkeypatch, tmp_path):
+def test_long_runs_need_no_longer_graph_and_the_vm_chunks_give_the_same_numbers(monkeypatch,
+                                                                                  tmp_path):
     """Before: one mapaccum over the whole run (10⁶ samples: 20 s and 3 GB to build, 10⁷:
-    killed). Now calls of at most HORIZON_CHUNK samples, the state carried over: the same
-    numbers bit for bit, with law states (ADD), lagged actuator states and an MR damper."""
+    killed). Now the compiled loop's C does not depend on the run's length (one library
+    for every length), and the virtual machine runs chunks of at most VM_CHUNK samples,
+    the state carried over: the same numbers bit for bit, with law states (ADD), lagged
+    actuator states and an MR damper."""
+    import ocp.codegen.kernel as KERNEL
+
     lagged = (SemiActiveActuator(lag=0.012, delay=0.002),)
     spencer_car, spencer = make_vehicle("quarter-car", damper="spencer")
     cases = [(QuarterCar(), lagged, make_controller("add", QuarterCar(), lagged)),
@@ -142,15 +147,16 @@ def test_long_runs_reuse_one_compiled_chunk_with_the_same_numbers(monkeypatch, t
     for car, acts, controller in cases:
         kw = dict(actuators=acts, duration=0.7, cache_dir=tmp_path)
         whole = simulate(road, car, controller, **kw)
-        monkeypatch.setattr(SIM, "HORIZON_CHUNK", 300)  # 700 samples: 300 + 300 + 100
-        chunked = simulate(road, car, controller, **kw)
         longer = simulate(road, car, controller, **{**kw, "duration": 1.1})
+        assert longer.info["cache_hit"], "every length runs the same compiled loop"
+        monkeypatch.setattr(KERNEL, "VM_CHUNK", 300)  # 700 samples: 300 + 300 + 100
+        chunked = simulate(road, car, controller, backend="vm", **kw)
         monkeypatch.undo()
-        assert longer.info["cache_hit"], "every long run calls the same compiled chunk"
         for name in ("x", "u", "u_demand", "commands"):
             np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name))
         for name, values in whole.outputs.items():
             np.testing.assert_array_equal(chunked.outputs[name], values)
+        assert chunked.metrics == whole.metrics
 
 
 # 2. cache entries that cannot be loaded --------------------------------------------------
