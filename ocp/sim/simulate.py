@@ -10,164 +10,30 @@ Two modes give the same trajectories for the same law:
   :class:`~controllers.base.NumericController` such as an OSQP MPC) can be in the loop.
 
 Before anything large is allocated, a run is refused (``ValueError``, one line) if its
-arrays would not fit in the memory available (:func:`run_memory`).
+arrays would not fit in the memory available (:func:`ocp.sim.checks.run_memory`).
 """
 from __future__ import annotations
 
 import time
-from functools import lru_cache
 
 import numpy as np
 from tqdm import tqdm
 
 from controllers.base import Controller, NumericController
 from controllers.passive import Passive
-from models._validation import check_memory, check_positive, format_bytes
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
 from ocp.codegen import build
-from ocp.codegen.kernel import VM_CHUNK
-from ocp.integrators import get_integrator
-from ocp.sim.assembly import actuator_state0, has_continuous, plant_function
+from ocp.sim.assembly import actuator_state0, plant_function
+from ocp.sim.checks import (check_command_input, check_road_resolution, check_run_memory,
+                            checked_step_size, choose_integration, time_grid)
 from ocp.sim.engine import compiled_loop, run_loop
 from ocp.sim.result import SimulationResult
-from ocp.sim.stability import check_step_size
 
-__all__ = ["simulate", "SimulationError", "MR_SUBSTEP", "MIN_SUBSTEP", "run_memory"]
-
-#: default largest integrator step [s] inside a sample when an MR damper is in the loop
-#: (quarter car + Spencer, ISO C, Rodas4: 3e-6 relative RMS error in body acceleration
-#: against scipy's Radau at rtol 1e-11; tests/test_mr_car.py)
-MR_SUBSTEP = 1e-4
-#: smallest substep [s] accepted: Rodas4's error falls as h⁴, so from 3e-6 at
-#: MR_SUBSTEP it reaches round-off (3e-6 · (1e-6 / 1e-4)⁴ = 3e-14) here, and finer steps
-#: only cost: the substeps are unrolled into the compiled sample (about 6 ms of C
-#: compilation and 0.1 MB of memory each, measured: 10 000 take a minute and 1 GB)
-MIN_SUBSTEP = 1e-6
-#: doubles per sample alive besides the record (states, outputs, forces, commands): time,
-#: road samples, the result's road copy
-_KEPT_PER_SAMPLE = 3
-#: the largest transient on top of them, doubles per sample: sampling the harmonic ISO
-#: road (its chirp-z buffers, before the record exists), or in stepping mode the metrics'
-#: table of the recorded arrays
-_TRANSIENT_PER_SAMPLE = 10
-#: a NumericController's per-sample solve time: a Python float in a list
-_SOLVE_TIME_BYTES = 32
-#: the virtual machine's mapaccum per sample of a chunk: its output DMs and their copies,
-#: and its graph [bytes] (1 kB measured per sample)
-_VM_BYTES_PER_SAMPLE = 1024
-
+__all__ = ["simulate", "SimulationError"]
 
 class SimulationError(RuntimeError):
     """A run produced non-finite values (it is reported, never returned as NaN)."""
-
-
-def _time_grid(duration: float, dt: float) -> int:
-    duration = check_positive("duration", duration)
-    dt = check_positive("dt", dt)
-    n = int(round(duration / dt))
-    if n < 2:
-        raise ValueError(f"dt = {dt:g} s must be smaller than half the duration {duration:g} s")
-    return n
-
-
-def _check_road_resolution(road, dt: float) -> None:
-    f_max = road.max_frequency()
-    if f_max is not None and 0.5 / dt < f_max:
-        raise ValueError(f"dt = {dt:g} s cannot represent the road ({road.describe()}): it "
-                         f"contains {f_max:.3g} Hz, above the Nyquist frequency "
-                         f"{0.5 / dt:.3g} Hz; use dt < {0.5 / f_max:.3g} s")
-
-
-def _choose_integration(vehicle, actuators, integrator, substeps, dt):
-    """The integrator (default: zoh for a linear car, rk4 for a nonlinear one, rodas4 with
-    an MR damper) and the substeps per sample."""
-    coupled = has_continuous(actuators)
-    default = "rodas4" if coupled else ("zoh" if vehicle.is_linear else "rk4")
-    scheme = get_integrator(integrator or default)
-    if coupled:
-        if scheme.name == "zoh":
-            raise ValueError("zoh integrates a held force exactly; with an MR damper the "
-                             "force follows the damper's states: use rodas4 (the default)")
-        if substeps is None:
-            substeps = max(1, int(np.ceil(dt / MR_SUBSTEP - 1e-9)))
-    elif substeps is not None:
-        raise ValueError("substeps apply to a car with an MR damper (a held force is "
-                         "integrated over the whole sample)")
-    else:
-        substeps = 1
-        reason = scheme.supports(vehicle)
-        if reason:
-            raise ValueError(reason)
-    if (isinstance(substeps, bool) or not isinstance(substeps, (int, float, np.integer))
-            or not np.isfinite(substeps) or int(substeps) != substeps or substeps < 1):
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
-    most = max(1, int(dt / MIN_SUBSTEP + 1e-9))
-    if substeps > most:
-        raise ValueError(f"substeps = {int(substeps)} makes steps of {dt / substeps:.3g} s; at "
-                         f"dt = {dt:g} s use at most {most} (steps of {MIN_SUBSTEP:g} s): a "
-                         f"smaller step is no more accurate (Rodas4's error is at round-off "
-                         f"there) and every substep is compiled into the loop (10 000 take a "
-                         f"minute and 1 GB to build)")
-    return scheme, int(substeps)
-
-
-def run_memory(vehicle, n: int, *, controller_bytes: int = 0, mode: str = "horizon") -> int:
-    """Peak bytes [B] a run of ``n`` samples allocates (an estimate, counted array by array).
-
-    The record (states, outputs, applied and demanded forces, commands), time and road
-    stay; the largest transient on top of them is sampling the road (or, stepping, the
-    metrics' table); without a C compiler the virtual machine's chunks of
-    :data:`~ocp.codegen.kernel.VM_CHUNK` samples add their DMs and graph.
-    ``controller_bytes`` is a numeric controller's own need (an MPC's condensed
-    matrices); in ``stepping`` mode each sample's solve time is also kept.
-    """
-    nx, ny, nu = vehicle.nx, len(vehicle.output_names), vehicle.nu
-    per_sample = 8 * (nx + ny + 3 * nu + _KEPT_PER_SAMPLE + _TRANSIENT_PER_SAMPLE)
-    if mode == "horizon":
-        return n * per_sample + min(n, VM_CHUNK) * _VM_BYTES_PER_SAMPLE
-    return n * (per_sample + _SOLVE_TIME_BYTES) + controller_bytes
-
-
-def _check_memory(vehicle, actuators, controller, n, dt, mode) -> None:
-    """Refuse a run that would not fit in memory, before allocating it."""
-    own = 0
-    if isinstance(controller, NumericController):
-        # an MPC's dense condensed QP grows with its horizon squared
-        # (a NumericController without the method needs nothing of its own)
-        estimate = getattr(controller, "memory_bytes", None)
-        own = int(estimate(vehicle, dt)) if estimate is not None else 0
-    needed = run_memory(vehicle, n, controller_bytes=own, mode=mode)
-    what = f"a run of {n:,} samples ({n * dt:g} s at dt = {dt:g} s)"
-    advice = "shorten the run or use a larger dt"
-    if own > needed / 2:
-        what = f"{what} with {controller.label} ({format_bytes(own)} for its own matrices)"
-        advice = "shorten the horizon"
-    check_memory(what, needed, advice)
-
-
-def _checked_step_size(scheme, vehicle, actuators, dt, substeps) -> None:
-    """:func:`check_step_size`, once per configuration in a process."""
-    try:
-        _checked_once(scheme, vehicle, actuators, dt, substeps)
-    except TypeError:  # unhashable actuators
-        check_step_size(scheme, vehicle, actuators, dt, substeps)
-
-
-@lru_cache(maxsize=256)
-def _checked_once(scheme, vehicle, actuators, dt, substeps) -> None:
-    check_step_size(scheme, vehicle, actuators, dt, substeps)
-
-
-def _check_command_input(actuators, controller) -> None:
-    passive = isinstance(controller, Passive) and controller.damping == 0.0
-    for act in actuators:
-        if act.continuous and not act.controllable and not passive:
-            raise ValueError(
-                f"the {act.damper.name} damper model has no voltage input (its parameters "
-                f"are fitted at one current), so it runs passive: a {controller.label} "
-                f"controller cannot act on it; use the passive controller or the spencer "
-                f"damper")
 
 
 def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0,
@@ -199,7 +65,7 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         ``vehicle.default_actuators()``.
     substeps : int, optional
         Integrator steps per sample with an MR damper (default: steps of at most
-        :data:`MR_SUBSTEP`); not used otherwise.
+        :data:`ocp.sim.checks.MR_SUBSTEP`); not used otherwise.
     mode : {"horizon", "stepping"}, optional
         Default ``"horizon"`` for a :class:`Controller`, ``"stepping"`` for a
         :class:`NumericController` (which supports only that).
@@ -216,7 +82,7 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
     ------
     ValueError
         Bad input, including a ``dt`` the integrator cannot handle and a run whose
-        arrays would not fit in the available memory (:func:`run_memory`).
+        arrays would not fit in the available memory (:func:`ocp.sim.checks.run_memory`).
     ocp.codegen.BuildError
         ``backend="c"`` and the loop could not be compiled, or its library not loaded.
     SimulationError
@@ -229,11 +95,11 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
     if len(actuators) != vehicle.nu:
         raise ValueError(f"{vehicle.name} has {vehicle.nu} controllable force(s), "
                          f"got {len(actuators)} actuator(s)")
-    n = _time_grid(duration, dt)
-    _check_road_resolution(road, dt)
-    scheme, substeps = _choose_integration(vehicle, actuators, integrator, substeps, dt)
-    _checked_step_size(scheme, vehicle, actuators, dt, substeps)
-    _check_command_input(actuators, controller)
+    n = time_grid(duration, dt)
+    check_road_resolution(road, dt)
+    scheme, substeps = choose_integration(vehicle, actuators, integrator, substeps, dt)
+    checked_step_size(scheme, vehicle, actuators, dt, substeps)
+    check_command_input(actuators, controller)
     if isinstance(controller, NumericController):
         mode = mode or "stepping"
         if mode != "stepping":
@@ -248,7 +114,7 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
-    _check_memory(vehicle, actuators, controller, n, dt, mode)
+    check_run_memory(vehicle, actuators, controller, n, dt, mode)
     w = road.samples(dt, n)
     x0 = vehicle.equilibrium(w[0]) if x0 is None else x0
     run = _run_horizon if mode == "horizon" else _run_stepping

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 import models._validation as validation
+import ocp.sim.checks as SIM
 from controllers import Passive
 from controllers.mpc import MPC, MPCSettings
 from models.actuators.ideal import SemiActiveActuator
@@ -30,7 +31,6 @@ from ocp.codegen import build
 from ocp.factory import make_controller, make_vehicle
 from ocp.sim.simulate import simulate
 
-SIM = sys.modules["ocp.sim.simulate"]  # the module (ocp.sim re-exports the function)
 GiB = 2 ** 30
 
 
