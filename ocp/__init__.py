@@ -16,11 +16,12 @@ from ocp.optimize import (BoundError, BoundResult, IdentificationError, Identifi
                           MultiStartBound, TuningResult, bound_from_starts, clairvoyant_bound,
                           damping_schedule, identify_csv, replay, tune_fuzzy)
 from ocp.optimize.identify import identify
-from ocp.sim import (MR_SUBSTEP, SimulationError, SimulationResult, compute_metrics,
-                     hysteresis_loop, ride_cost_of, scipy_replay, simulate, track_force)
+from ocp.sim import (MR_SUBSTEP, BatchResult, SimulationError, SimulationResult,
+                     compute_metrics, hysteresis_loop, ride_cost_of, scipy_replay, simulate,
+                     simulate_batch, track_force)
 from ocp.studies import compare, comparison_table, gain_fraction, lag_study, reproduce
 
-__all__ = ["simulate", "SimulationResult", "SimulationError", "MR_SUBSTEP", "compute_metrics",
+__all__ = ["simulate", "simulate_batch", "BatchResult", "SimulationResult", "SimulationError", "MR_SUBSTEP", "compute_metrics",
            "ride_cost_of", "hysteresis_loop", "track_force", "scipy_replay",
            "clairvoyant_bound", "bound_from_starts", "MultiStartBound", "BoundResult",
            "BoundError", "damping_schedule", "replay",

@@ -2,6 +2,7 @@
 
 from models.roads.base import Road
 from models.roads.deterministic import BumpRoad, SineRoad, StepRoad
+from models.roads.sampling import sample_roads
 from models.roads.iso8608 import (
     ISO_GD0,
     N0,
@@ -15,6 +16,7 @@ from models.roads.iso8608 import (
 
 __all__ = [
     "Road",
+    "sample_roads",
     "StepRoad",
     "SineRoad",
     "BumpRoad",

@@ -10,6 +10,7 @@ one-sided PSD is G_d(f) = G_d(n = f/V) / V.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 from types import MappingProxyType
@@ -57,6 +58,7 @@ _GENERATORS = ("harmonic", "white-noise")
 _VALUES = {"iso": ISO_GD0, "thesis": THESIS_GD0}
 _CHUNK_ELEMENTS = 2**21  # complex entries per block of the direct harmonic sum (32 MB)
 _BLOCK_SAMPLES = 2**20  # samples per chirp-z block on a uniform grid (keeps k² < 2**53)
+_BATCH_ROWS = 8  # roads transformed together by harmonic_samples
 
 
 def displacement_psd(n: np.ndarray, gd0: float) -> np.ndarray:
@@ -125,20 +127,68 @@ def _chirps(theta: float, n: int, k: int):
 
 def _uniform_sum(t: np.ndarray, step: float, omega0: float, domega: float,
                  c: np.ndarray) -> np.ndarray:
-    """``Re Σ_i c_i e^{j(ω0 + iΔω)t_k}`` on the uniform grid ``t_k = t_0 + k·step``.
+    """``Re Σ_i c_i e^{j(ω0 + iΔω)t_k}`` on the uniform grid ``t_k = t_0 + k·step``, for
+    each row of ``c`` (B, N): (B, K).
 
     With ``θ = Δω·step/2π`` the sum is ``Re e^{jω0 t_k} Σ_i (c_i e^{jiΔω t_0}) e^{j2πθ·ik}``:
     equally spaced frequencies on a uniform grid make it a chirp-z transform (an inverse
     DFT whose frequency step need not divide the period), computed exactly by Bluestein's
-    convolution in O((N + K) log(N + K)) instead of O(N·K).
+    convolution in O((N + K) log(N + K)) instead of O(N·K). Each row is transformed alone,
+    so a row's result does not depend on the batch.
     """
-    n, k = c.size, t.size
+    n, k = c.shape[1], t.size
     d = c * np.exp(1j * domega * t[0] * np.arange(n))
     chirp_in, kernel, chirp_out = _chirps(domega * step / (2.0 * np.pi), n, k)
-    padded = np.zeros(kernel.size, dtype=complex)
-    padded[:n] = d * chirp_in
-    conv = sfft.ifft(sfft.fft(padded) * kernel)[:k]
-    return (conv * chirp_out * np.exp(1j * omega0 * t)).real
+    padded = np.zeros((c.shape[0], kernel.size), dtype=complex)
+    padded[:, :n] = d * chirp_in
+    spectrum = sfft.fft(padded, axis=1)
+    spectrum *= kernel
+    conv = sfft.ifft(spectrum, axis=1)[:, :k]
+    return (conv * (chirp_out * np.exp(1j * omega0 * t))).real
+
+
+def _blocks(t, step, omega0, domega, c) -> np.ndarray:
+    """:func:`_uniform_sum` in blocks of :data:`_BLOCK_SAMPLES` samples: (B, K)."""
+    return np.concatenate([_uniform_sum(t[i:i + _BLOCK_SAMPLES], step, omega0, domega, c)
+                           for i in range(0, t.size, _BLOCK_SAMPLES)], axis=1)
+
+
+@lru_cache(maxsize=16)
+def _amplitudes(gd0: float, n_min: float, n_max: float, count: int) -> np.ndarray:
+    """``√(2 G_d(n_i) Δn)`` [m] at the midpoints ``n_i`` of ``count`` equal bins (read-only)."""
+    dn = (n_max - n_min) / count
+    n = n_min + (np.arange(count) + 0.5) * dn
+    amplitude = np.sqrt(2.0 * displacement_psd(n, gd0) * dn)
+    amplitude.flags.writeable = False
+    return amplitude
+
+
+def harmonic_samples(roads, t: np.ndarray, workers: int = 1) -> np.ndarray:
+    """The harmonic ISO 8608 roads ``roads`` (equal speed, band and harmonic count; any
+    class and seed) on the uniform grid ``t``: (B, K), each row equal to that road's
+    :meth:`~models.roads.Road.sample` (the same transform, row by row), computed together
+    on ``workers`` threads."""
+    t = np.asarray(t, dtype=float).ravel()
+    step = _uniform_step(t)
+    grids = {r.frequency_grid for r in roads}
+    if step is None or len(grids) != 1 or any(r.generator != "harmonic" for r in roads):
+        raise ValueError("harmonic_samples needs harmonic ISO 8608 roads of one frequency "
+                         "grid (speed, band, harmonics) on a uniform time grid")
+    omega0, domega = roads[0].frequency_grid[:2]
+    out = np.empty((len(roads), t.size))
+
+    def rows(i):  # a few rows at a time: their buffers stay in cache
+        c = np.array([r.coefficients() for r in roads[i:i + _BATCH_ROWS]])
+        out[i:i + _BATCH_ROWS] = _blocks(t, step, omega0, domega, c)
+
+    starts = range(0, len(roads), _BATCH_ROWS)
+    if workers > 1:  # numpy and the FFT release the GIL
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(rows, starts))
+    else:
+        for i in starts:
+            rows(i)
+    return out
 
 
 def _harmonic_sum(t: np.ndarray, omega0: float, domega: float, c: np.ndarray) -> np.ndarray:
@@ -151,9 +201,7 @@ def _harmonic_sum(t: np.ndarray, omega0: float, domega: float, c: np.ndarray) ->
     flat = t.ravel()
     step = _uniform_step(flat)
     if step is not None:
-        x = np.concatenate([_uniform_sum(flat[i:i + _BLOCK_SAMPLES], step, omega0, domega, c)
-                            for i in range(0, flat.size, _BLOCK_SAMPLES)])
-        return x.reshape(t.shape)
+        return _blocks(flat, step, omega0, domega, c[None, :])[0].reshape(t.shape)
     omega = omega0 + domega * np.arange(c.size)
     rows = max(1, _CHUNK_ELEMENTS // omega.size)
     x = np.concatenate(
@@ -263,13 +311,23 @@ class ISO8608Road(Road):
             return self._harmonic(t)
         return self._white_noise(t)
 
-    def _harmonic(self, t: np.ndarray) -> np.ndarray:
+    @property
+    def frequency_grid(self) -> tuple:
+        """``(ω_0, Δω, N)`` [rad/s]: the harmonic generator's temporal frequencies
+        ``ω_i = ω_0 + iΔω`` at the midpoints of N equal bins of the band."""
         dn = (self.n_max - self.n_min) / self.n_harmonics
-        n = self.n_min + (np.arange(self.n_harmonics) + 0.5) * dn
-        amplitude = np.sqrt(2.0 * displacement_psd(n, self.gd0) * dn)
-        phase = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, n.size)
         omega = 2.0 * np.pi * self.speed
-        return _harmonic_sum(t, omega * n[0], omega * dn, amplitude * np.exp(1j * phase))
+        return omega * (self.n_min + 0.5 * dn), omega * dn, self.n_harmonics
+
+    def coefficients(self) -> np.ndarray:
+        """The harmonics' complex amplitudes ``√(2 G_d(n_i) Δn)·e^{jφ_i}`` [m]."""
+        amplitude = _amplitudes(self.gd0, self.n_min, self.n_max, self.n_harmonics)
+        phase = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, amplitude.size)
+        return amplitude * np.exp(1j * phase)
+
+    def _harmonic(self, t: np.ndarray) -> np.ndarray:
+        omega0, domega, _ = self.frequency_grid
+        return _harmonic_sum(t, omega0, domega, self.coefficients())
 
     def _white_noise(self, t: np.ndarray) -> np.ndarray:
         dt = _uniform_step(t)
