@@ -251,25 +251,25 @@ class LoopLayout:
     r_cmd: slice
 
 
-def loop_step(step: ca.Function, metric_step: ca.Function):
+def loop_step(step: ca.Function, metric_step: ca.Function | None):
     """The closed loop's sample as a loop step of :mod:`ocp.codegen.kernel`, with the run's
     metrics accumulated inside it.
 
     ``closed_loop_sample(s, q) -> (s_next, r)`` with the carried state ``s = [x; c; a; m]``
     (car, law, actuators, metric accumulator), the road ``q = [w_k, w_{k+1}]`` and the
     sample's record ``r = [x_k; y_k; u_k; u*_k; command_k]``; ``metric_step(m, y, u)`` is
-    :attr:`ocp.sim.metrics.MetricAccumulator.step`.
+    :attr:`ocp.sim.metrics.MetricAccumulator.step` (``None``: no accumulator, ``m`` empty).
 
     Returns
     -------
     (casadi.Function, LoopLayout)
     """
-    sizes = [step.size1_in(i) for i in range(3)] + [metric_step.size1_in(0)]
+    sizes = [step.size1_in(i) for i in range(3)] + [metric_step.size1_in(0) if metric_step else 0]
     s, q = ca.SX.sym("s", sum(sizes)), ca.SX.sym("q", 2)
     cuts = np.cumsum([0] + sizes)
     x, c, a, m = (s[int(cuts[i]):int(cuts[i + 1])] for i in range(4))
     x_next, c_next, a_next, y, u, ud, command = step(x, c, a, q[0], q[1])
-    m_next = metric_step(m, y, u)
+    m_next = metric_step(m, y, u) if metric_step else ca.SX(0, 1)
     r = ca.vertcat(x, y, u, ud, command)
     f = ca.Function("closed_loop_sample", [s, q], [ca.vertcat(x_next, c_next, a_next, m_next), r],
                     ["s", "q"], ["s_next", "r"])

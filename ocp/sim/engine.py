@@ -67,12 +67,13 @@ _LOOPS: dict = {}
 
 def compiled_loop(vehicle, actuators, controller, integrator, dt: float, substeps: int, *,
                   backend: str = "auto", cache_dir=None, compiler=None,
-                  progress: bool = False):
+                  progress: bool = False, metrics: bool = True):
     """``(loop, made)``: the configuration's compiled loop, made once per process (and once
     per machine: the library is cached on disk); ``made`` is False when this process had
-    it already. An unhashable controller is assembled every time."""
+    it already. An unhashable controller is assembled every time. ``metrics=False`` leaves
+    the metric accumulator out (the record only: what a timing of the bare loop wants)."""
     key = (vehicle, tuple(actuators), controller, integrator.name, float(dt), int(substeps),
-           backend, None if cache_dir is None else str(cache_dir), compiler)
+           backend, None if cache_dir is None else str(cache_dir), compiler, metrics)
     try:
         found = _LOOPS.get(key)
     except TypeError:  # a controller with mutable settings
@@ -83,10 +84,11 @@ def compiled_loop(vehicle, actuators, controller, integrator, dt: float, substep
     law = controller.law(vehicle, dt, actuators)
     acc = metric_accumulator(vehicle, dt)
     step, layout = loop_step(closed_loop_step(vehicle, actuators, law, integrator, dt,
-                                              substeps), acc.step)
+                                              substeps), acc.step if metrics else None)
     build = build_loop(step, "closed_loop", 1, backend=backend, cache_dir=cache_dir,
                        compiler=compiler, progress=progress)
-    tail0 = np.concatenate([law.c0, actuator_state0(actuators, dt), acc.state0])
+    tail0 = np.concatenate([law.c0, actuator_state0(actuators, dt),
+                            acc.state0 if metrics else np.zeros(0)])
     loop = CompiledLoop(build, layout, tail0, acc, time.perf_counter() - start)
     if key is not None:
         _LOOPS[key] = loop
@@ -100,9 +102,10 @@ def run_loop(loop: CompiledLoop, x0: np.ndarray, w: np.ndarray) -> LoopRecord:
     r, sf = loop.build.loop.run(s0, w)
     seconds = time.perf_counter() - start
     L = loop.layout
+    metrics = loop.metrics.finish(sf[L.m]) if L.m.stop > L.m.start else {}
     return LoopRecord(x=r[:, L.r_x], y=r[:, L.r_y], u=r[:, L.r_u], u_demand=r[:, L.r_ud],
-                      commands=r[:, L.r_cmd], metrics=loop.metrics.finish(sf[L.m]),
-                      x_final=sf[L.x].copy(), seconds=seconds)
+                      commands=r[:, L.r_cmd], metrics=metrics, x_final=sf[L.x].copy(),
+                      seconds=seconds)
 
 
 def run_batch(loop: CompiledLoop, X0: np.ndarray, W: np.ndarray, workers=None):
