@@ -102,10 +102,13 @@ class _Slots:
         self.sym, self.init, self.update = [], [], {}
         self.count, left = self.take(2)  # samples so far; samples left in the open block
         self.init[1] = float(BLOCK)
+        # 1.0 or 0.0; selections are blends x·f + y·(1 − f), exact for finite x, y (CasADi's
+        # if_else costs two conditionals and a negation per entry)
         self.first = self.count == 0
         self.flush = left == 1  # this sample closes a block
+        self.keep, self.later = 1.0 - self.flush, 1.0 - self.first  # computed once a sample
         self.update[0] = self.count + 1.0
-        self.update[1] = ca.if_else(self.flush, float(BLOCK), left - 1.0)
+        self.update[1] = left - 1.0 + self.flush * float(BLOCK)
 
     def take(self, k: int) -> list:
         new = [ca.SX.sym(f"m{len(self.sym) + i}") for i in range(k)]
@@ -118,8 +121,8 @@ class _Slots:
         total, block = self.take(2)
         grown = block + x
         i = len(self.sym) - 2
-        self.update[i] = ca.if_else(self.flush, total + grown, total)
-        self.update[i + 1] = ca.if_else(self.flush, 0.0, grown)
+        self.update[i] = total + self.flush * grown
+        self.update[i + 1] = self.keep * grown
         return i
 
     def add_peak(self, x) -> int:
@@ -150,7 +153,7 @@ def _wk_filter(slots: _Slots, a, dt: float):
     state = slots.take(nf)
     start = len(slots.sym) - nf
     rest = ca.DM(Vi @ wk.rest_state(1.0, dt)) * a
-    z = ca.if_else(slots.first, rest, ca.vertcat(*state))
+    z = slots.first * rest + slots.later * ca.vertcat(*state)
     update = ca.mtimes(ca.sparsify(ca.DM(blocks)), z) + ca.DM(Vi @ bd[:, 0]) * a
     for i, e in enumerate(ca.vertsplit(update)):
         slots.update[start + i] = e
@@ -173,7 +176,7 @@ def metric_accumulator(vehicle, dt: float) -> MetricAccumulator:
     power4 = a_w ** 4
     vdv = slots.add_sum(power4)
     first_end, last_end = slots.take(2)  # a_w⁴ of the first and of the latest sample
-    slots.update[vdv + 2] = ca.if_else(slots.first, power4, first_end)
+    slots.update[vdv + 2] = slots.first * power4 + slots.later * first_end
     slots.update[vdv + 3] = power4
     layout.append(("vdv", "vdv", vdv))
     for name in ("tire_deflection", "suspension_travel", "seat_travel"):
