@@ -10,9 +10,9 @@ PACKAGES = ("models", "controllers", "ocp")
 #: bottom-up layers; a module may import from its own layer or any layer below it
 #: (``ocp.factory``, names → models and controllers, sits low so that studies can use it)
 LAYERS = ["models", "controllers", "ocp.factory", "ocp.integrators", "ocp.codegen", "ocp.sim",
-          "ocp.optimize", "ocp.studies", "ocp.plots", "ocp.cli", "ocp"]
-#: the only module besides ocp.plots allowed to import ocp.plots (it draws what it runs)
-PLOT_USERS = {"ocp.cli"}
+          "ocp.export", "ocp.optimize", "ocp.studies", "ocp.plots", "ocp.cli", "ocp"]
+#: the only module allowed to import ocp.plots (the commands draw what they run)
+PLOT_USERS = {"ocp.cli.commands"}
 
 
 def _modules() -> dict:

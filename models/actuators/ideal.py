@@ -83,15 +83,23 @@ class SemiActiveActuator:
     def step(self, u_demand, v_rel, a, dt: float):
         """Delivered force and next state ``(u, a_next)`` for the state ``a`` (CasADi).
 
-        Without dynamics this is :meth:`delivered_force` and ``a`` is empty.
+        Without dynamics this is :meth:`delivered_force` and ``a`` is empty; with them,
+        :meth:`step_command` of the demand's coefficient.
         """
+        if self.delay_samples(dt) == 0 and self.lag == 0.0:
+            return self.delivered_force(u_demand, v_rel), a
+        return self.step_command(self.coefficient(u_demand, v_rel), v_rel, a, dt)
+
+    def step_command(self, b_command, v_rel, a, dt: float):
+        """Force and next state ``(u, a_next)`` when the damping coefficient ``b_command``
+        [N·s/m] (in ``[b_min, b_max]``) is commanded: ``u = −b·v_rel`` with ``b`` the
+        command itself, or its delayed and lagged response (CasADi)."""
         d = self.delay_samples(dt)
         if d == 0 and self.lag == 0.0:
-            return self.delivered_force(u_demand, v_rel), a
-        b_cmd = self.coefficient(u_demand, v_rel)
+            return -b_command * v_rel, a
         line = [a[i] for i in range(d)]
-        arriving = line[0] if d else b_cmd
-        line_next = line[1:] + [b_cmd] if d else []
+        arriving = line[0] if d else b_command
+        line_next = line[1:] + [b_command] if d else []
         if self.lag > 0.0:
             b = a[d]
             b_next = b + (1.0 - math.exp(-dt / self.lag)) * (arriving - b)

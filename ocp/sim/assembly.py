@@ -32,7 +32,8 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["closed_loop_step", "plant_function", "loop_step", "LoopLayout", "actuator_state0",
-           "has_continuous", "coupled_rhs", "coupled_forces", "coupled_substep"]
+           "has_continuous", "coupled_rhs", "coupled_forces", "coupled_substep",
+           "command_controller", "command_plant"]
 
 
 def actuator_state0(actuators, dt: float) -> np.ndarray:
@@ -231,6 +232,75 @@ def closed_loop_step(vehicle, actuators, law, integrator, dt: float,
                     [x_next, c_next, a_next, y, u, ud, command],
                     ["x", "c", "a", "w0", "w1"],
                     ["x_next", "c_next", "a_next", "y", "u", "u_demand", "command"])
+    assert not f.has_free()
+    return f
+
+
+def command_controller(vehicle, actuators, law, dt: float) -> ca.Function:
+    """The controller as it runs on an ECU: ``controller(x, a, w, c) -> (u_demand, command,
+    c_next)``.
+
+    From the car state ``x``, the actuators' state ``a`` (an MR damper's internal states,
+    which its inverse model needs: on a car, an estimate) and the road height ``w``, the law
+    demands ``u*`` and each actuator's command follows: the damping coefficient an ideal
+    actuator is set to (``b* = clip(−u*·v/(v² + ε²), b_min, b_max)``), the voltage an MR
+    damper is sent (its inverse model). ``c`` is the law's own state.
+    """
+    x, w = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w")
+    c = ca.SX.sym("c", law.function.size1_in(2))
+    a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
+    ud, c_next = law.function(x, w, c)
+    v, s = vehicle.damper_velocity(x), vehicle.damper_stroke(x)
+    commands = [act.command(ud[i], s[i], v[i], a[sl], dt) if act.continuous
+                else act.coefficient(ud[i], v[i])
+                for i, (act, sl) in enumerate(_slices(actuators, dt))]
+    f = ca.Function("controller", [x, a, w, c], [ud, ca.vertcat(*commands), c_next],
+                    ["x", "a", "w", "c"], ["u_demand", "command", "c_next"])
+    assert not f.has_free()
+    return f
+
+
+def command_plant(vehicle, actuators, integrator, dt: float, substeps: int = 1) -> ca.Function:
+    """The plant as a HIL rig or an estimator runs it: ``plant(X, command, w0, w1) ->
+    (X_next, y, u)`` over one sample, ``X = [x; a]`` (car and actuator states), each
+    actuator's command (:func:`command_controller`) held over the sample, the road linear
+    from ``w0`` to ``w1``; ``y`` and ``u`` (the forces) at the sample's start."""
+    nx, na = vehicle.nx, actuator_state0(actuators, dt).size
+    X, cmd = ca.SX.sym("X", nx + na), ca.SX.sym("command", vehicle.nu)
+    w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
+    x, a = X[:nx], X[nx:]
+    v = vehicle.damper_velocity(x)
+    p, a_held = [], {}
+    for i, (act, sl) in enumerate(_slices(actuators, dt)):
+        if act.continuous:
+            p.append(cmd[i])  # the voltage, held
+        else:
+            u_i, a_held[i] = act.step_command(cmd[i], v[i], a[sl], dt)
+            p.append(u_i)     # the force, held
+    p = ca.vertcat(*p)
+    if has_continuous(actuators):
+        zc = ca.vertcat(*[a[sl] for act, sl in _slices(actuators, dt) if act.continuous])
+        u = _forces(vehicle, actuators, x, zc, p)
+        sub = coupled_substep(vehicle, actuators, integrator, dt / substeps, dt)
+        Y = ca.vertcat(x, zc)
+        for k in range(substeps):
+            Y = sub(Y, p, w0 + (w1 - w0) * (k / substeps), w0 + (w1 - w0) * ((k + 1) / substeps))
+        x_next, zc_next, parts, start = Y[:nx], Y[nx:], [], 0
+        for i, (act, sl) in enumerate(_slices(actuators, dt)):
+            n = sl.stop - sl.start
+            if act.continuous:
+                parts.append(zc_next[start:start + n])
+                start += n
+            elif n:
+                parts.append(a_held[i])
+        a_next = ca.vertcat(*parts)
+    else:
+        u = p
+        x_next = integrator.step_function(vehicle, dt)(x, u, w0, w1)
+        a_next = ca.vertcat(*[a_held[i] for i in range(vehicle.nu)])
+    f = ca.Function("plant", [X, cmd, w0, w1], [ca.vertcat(x_next, a_next),
+                                                 vehicle.outputs(x, u, w0), u],
+                    ["X", "command", "w0", "w1"], ["X_next", "y", "u"])
     assert not f.has_free()
     return f
 

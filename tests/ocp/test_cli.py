@@ -173,7 +173,7 @@ def _raiser(exc):
     (lambda: MemoryError("Unable to allocate 7.28 TiB"), "simulating"),
 ])
 def test_internal_failure_exits_1_naming_the_step(capsys, monkeypatch, make_exc, step):
-    monkeypatch.setattr("ocp.cli.simulate", _raiser(make_exc()))
+    monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(make_exc()))
     code, _, err = _run(capsys, "simulate", "--duration", "1")
     assert code == 1
     lines = err.strip().splitlines()
@@ -185,7 +185,7 @@ def test_internal_failure_exits_1_naming_the_step(capsys, monkeypatch, make_exc,
 def test_debug_prints_the_traceback_then_the_line(capsys, monkeypatch):
     from ocp.sim.simulate import SimulationError
 
-    monkeypatch.setattr("ocp.cli.simulate", _raiser(SimulationError("non-finite values")))
+    monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(SimulationError("non-finite values")))
     code, _, err = _run(capsys, "simulate", "--duration", "1", "--debug")
     assert code == 1
     assert err.startswith("Traceback (most recent call last):") and "SimulationError" in err
@@ -197,11 +197,11 @@ def test_failures_of_the_solvers_name_them(capsys, monkeypatch, tmp_path):
     from ocp.optimize.bound import BoundError
     from ocp.optimize.identify import IdentificationError
 
-    monkeypatch.setattr("ocp.cli.clairvoyant_bound", _raiser(BoundError("IPOPT Maximum_Iter")))
+    monkeypatch.setattr("ocp.cli.commands.clairvoyant_bound", _raiser(BoundError("IPOPT Maximum_Iter")))
     code, _, err = _run(capsys, "bound", "--duration", "1")
     assert code == 1 and err.startswith("semiactive: internal error while solving the "
                                         "clairvoyant bound: IPOPT Maximum_Iter")
-    monkeypatch.setattr("ocp.cli.identify_csv", _raiser(IdentificationError("Infeasible")))
+    monkeypatch.setattr("ocp.cli.commands.identify_csv", _raiser(IdentificationError("Infeasible")))
     code, _, err = _run(capsys, "identify", str(tmp_path / "any.csv"))
     assert code == 1 and err.startswith("semiactive: internal error while identifying the "
                                         "damper parameters: Infeasible")
@@ -229,9 +229,9 @@ def test_bad_input_with_debug_still_exits_2(capsys):
 
 
 def test_interrupt_and_closed_pipe(capsys, monkeypatch):
-    monkeypatch.setattr("ocp.cli.simulate", _raiser(KeyboardInterrupt()))
+    monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(KeyboardInterrupt()))
     code, _, err = _run(capsys, "simulate")
     assert code == 130 and err.strip() == "semiactive: interrupted"
-    monkeypatch.setattr("ocp.cli.simulate", _raiser(BrokenPipeError(32, "Broken pipe")))
+    monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(BrokenPipeError(32, "Broken pipe")))
     code, _, err = _run(capsys, "simulate")
     assert code == 141 and err == ""

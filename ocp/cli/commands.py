@@ -1,0 +1,219 @@
+"""The ``semiactive`` commands: each takes the parsed arguments and a :class:`Step` it keeps
+naming what it is doing (the CLI names it if an internal failure interrupts it)."""
+from __future__ import annotations
+
+import json
+
+from ocp.export.c99 import export_c
+from ocp.factory import DAMPERS, make_controller, make_road, make_vehicle, parse_overrides
+from ocp.optimize.bound import clairvoyant_bound
+from ocp.optimize.identify import identify_csv
+from ocp.plots import plot_comparison, plot_hysteresis, plot_reproduction, plot_result
+from ocp.sim.damper import hysteresis_loop
+from ocp.sim.simulate import simulate
+from ocp.studies.compare import compare, comparison_table
+from ocp.studies.reproduce import reproduce
+from ocp.cli.parser import DEFAULT_COMPARE_PLOT, DEFAULT_VOLTAGES, ISO_OPTIONS
+
+__all__ = ["Step", "COMMANDS"]
+
+
+class Step:
+    """What the command is doing now, to name it if it fails."""
+
+    def __init__(self, now: str):
+        self.now = now
+
+
+def _refuse_ignored(args) -> None:
+    """Raise ``ValueError`` for a scenario option the command would silently ignore."""
+    if args.road != "iso8608":
+        for name in ISO_OPTIONS:
+            if getattr(args, name) is not None:
+                raise ValueError(f"--{name.replace('_', '-')} applies to the iso8608 road, "
+                                 f"not to the {args.road} road")
+    if args.command == "bound":
+        for name, why in (("integrator", "it uses the exact discretisation of the linear car"),
+                          ("substeps", "it uses the exact discretisation of the linear car"),
+                          ("backend", "IPOPT solves it; its runs use the default backend")):
+            if getattr(args, name) is not None:
+                raise ValueError(f"--{name} does not apply to bound: {why}")
+
+
+def _scenario(args):
+    _refuse_ignored(args)
+    vehicle, actuators = make_vehicle(args.vehicle, parse_overrides(args.set), args.damper)
+    iso = {k: default if getattr(args, k) is None else getattr(args, k)
+           for k, default in ISO_OPTIONS.items()}
+    road = make_road(args.road, speed=args.speed, amplitude=args.amplitude,
+                     frequency=args.frequency, **iso)
+    options = dict(duration=args.duration, dt=args.dt, integrator=args.integrator,
+                   substeps=args.substeps, backend=args.backend or "auto",
+                   cache_dir=args.cache_dir)
+    return vehicle, actuators, road, options
+
+
+def _simulate(args, step: Step) -> None:
+    vehicle, actuators, road, options = _scenario(args)
+    controller = make_controller(args.controller, vehicle, actuators, horizon=args.horizon,
+                                 preview=args.preview)
+    result = simulate(road, vehicle, controller, actuators=actuators, progress=not args.json,
+                      **options)
+    step.now = "writing the results"
+    if args.out:
+        result.to_csv(args.out)
+    if args.plot:
+        plot_result(result, args.plot)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return
+    info = result.info
+    steps = f", {info['substeps']} substeps" if info["substeps"] > 1 else ""
+    print(f"{info['controller']} on {info['road']}, {vehicle.name} with {info['actuators']}, "
+          f"{info['duration']:g} s at dt = {info['dt']:g} s "
+          f"({info['integrator']}{steps}, {info['backend']} backend)")
+    for key, value in result.metrics.items():
+        print(f"  {key:32s} {value:.6g}")
+    for i, name in enumerate(result.command_names):
+        cmd = result.commands[:, i]
+        print(f"  {'command ' + name:32s} mean {cmd.mean():.4g}, range {cmd.min():.4g} to "
+              f"{cmd.max():.4g}")
+    for label, path in (("time series", args.out), ("figure", args.plot)):
+        if path:
+            print(f"{label} written to {path}")
+
+
+def _bound_of(vehicle, actuators, road, options, progress: bool):
+    """The bound, with IPOPT's iteration bar on a terminal when ``progress``."""
+    return clairvoyant_bound(road, vehicle, actuators=actuators, duration=options["duration"],
+                             dt=options["dt"], cache_dir=options["cache_dir"],
+                             progress=progress)
+
+
+def _compare(args, step: Step) -> None:
+    vehicle, actuators, road, options = _scenario(args)
+    names = ["passive"] + [n for n in args.controllers if n != "passive"]
+    controllers = [make_controller(n, vehicle, actuators) for n in names]
+    results = compare(controllers, road, vehicle, actuators=actuators,
+                      progress=not args.json, **options)
+    mr = [a.label for a in actuators if a.continuous]
+    step.now = "solving the clairvoyant bound"
+    bound = (None if args.no_bound or mr
+             else _bound_of(vehicle, actuators, road, options, progress=not args.json))
+    step.now = "writing the results"
+    plot_path = args.plot or DEFAULT_COMPARE_PLOT
+    plot_comparison(results + ([bound.result] if bound else []), plot_path)
+    if args.json:
+        runs = results + ([bound.result] if bound else [])
+        print(json.dumps({r.info["controller"]: r.to_dict() for r in runs}, indent=2))
+        return
+    print(f"{road.describe()}, {vehicle.name}, {args.duration:g} s at dt = {args.dt:g} s"
+          + (f", {', '.join(mr)}" if mr else "") + "\n")
+    print(comparison_table(results, bound=bound))
+    if mr and not args.no_bound:
+        print("\n(no clairvoyant bound: it is posed for the ideal actuator)")
+    print(f"\nfigure written to {plot_path}")
+
+
+def _bound(args, step: Step) -> None:
+    vehicle, actuators, road, options = _scenario(args)
+    bound = _bound_of(vehicle, actuators, road, options, progress=not args.json)
+    step.now = "writing the results"
+    if args.plot:
+        plot_result(bound.result, args.plot)
+    if args.json:
+        print(json.dumps(bound.result.to_dict(), indent=2))
+        return
+    info = bound.result.info
+    print(f"clairvoyant bound on {info['road']}, {vehicle.name}, {info['duration']:g} s at "
+          f"dt = {info['dt']:g} s: IPOPT {info['solver_status']}, {info['iterations']} "
+          f"iterations, {info['solve_seconds']:.2f} s")
+    for key, value in bound.result.metrics.items():
+        print(f"  {key:32s} {value:.6g}")
+
+
+def _damper(args, step: Step) -> None:
+    damper = DAMPERS[args.model]()
+    if damper.voltage_range[1] == 0.0 and args.voltage is not None:
+        raise ValueError(f"--voltage does not apply to the {args.model} damper: it has no "
+                         f"voltage input (its parameters are fitted at one current); use "
+                         f"--model spencer")
+    if damper.nz == 0 and args.integrator is not None:
+        raise ValueError(f"--integrator does not apply to the {args.model} damper: its force "
+                         f"is algebraic, it has no internal states to integrate")
+    if args.voltage is not None:
+        volts = args.voltage
+    else:
+        volts = DEFAULT_VOLTAGES if damper.voltage_range[1] > 0.0 else (0.0,)
+    loops = [hysteresis_loop(damper, frequency=args.frequency, amplitude=args.amplitude,
+                             voltage=v, integrator=args.integrator, cache_dir=args.cache_dir)
+             for v in volts]
+    step.now = "writing the results"
+    if args.plot:
+        plot_hysteresis(loops, args.plot)
+    if args.json:
+        print(json.dumps({"model": damper.name, "frequency": args.frequency,
+                          "amplitude": args.amplitude, "integrator": loops[0].info["integrator"],
+                          "dt": loops[0].info["dt"],
+                          "peak_force": {f"{lp.voltage:g}": lp.peak_force for lp in loops}},
+                         indent=2))
+        return
+    print(f"{damper.name} damper, {args.frequency:g} Hz, {args.amplitude:g} m stroke "
+          f"({loops[0].info['integrator']}, dt = {loops[0].info['dt']:g} s)")
+    for lp in loops:
+        print(f"  {lp.voltage:5.2f} V   peak force {lp.peak_force:8.1f} N")
+
+
+def _identify(args, step: Step) -> None:
+    initial = {}
+    for name, value in parse_overrides(args.initial).items():
+        try:
+            initial[name] = float(value)
+        except ValueError:
+            raise ValueError(f"--initial {name}={value}: not a number") from None
+    result = identify_csv(args.model, args.data, initial=initial or None, fixed=args.fixed,
+                          hessian=args.hessian, substeps=args.substeps)
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2, default=float))
+        return
+    print(result.text())
+
+
+def _reproduce(args, step: Step) -> None:
+    rep = reproduce(duration=args.duration, dt=args.dt, progress=not args.json,
+                    cache_dir=args.cache_dir)
+    step.now = "writing the results"
+    if args.plot:
+        plot_reproduction(rep, args.plot)
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=2))
+        return
+    print(rep.text())
+    if args.plot:
+        print(f"\nfigure written to {args.plot}")
+
+
+def _codegen(args, step: Step) -> None:
+    vehicle, actuators = make_vehicle(args.vehicle, parse_overrides(args.set), args.damper)
+    controller = make_controller(args.controller, vehicle, actuators)
+    step.now = "generating the C code"
+    result = export_c(vehicle, actuators, controller, args.out, dt=args.dt,
+                      integrator=args.integrator, substeps=args.substeps, prefix=args.prefix)
+    if args.json:
+        print(json.dumps({"directory": str(result.directory), "files": list(result.files),
+                          "prefix": result.prefix, "dt": result.dt, **result.sizes}, indent=2))
+        return
+    print(f"{controller.label} for {vehicle.name} with "
+          f"{', '.join(getattr(a, 'label', 'ideal') for a in actuators)}, dt = {args.dt:g} s:")
+    for name in result.files:
+        print(f"  {result.directory / name}")
+    print(f"build it with: make -C {result.directory}")
+
+
+COMMANDS = {"simulate": (_simulate, "simulating"),
+             "compare": (_compare, "simulating the controllers"),
+             "bound": (_bound, "solving the clairvoyant bound"),
+             "damper": (_damper, "computing the hysteresis loops"),
+             "identify": (_identify, "identifying the damper parameters"),
+             "reproduce": (_reproduce, "reproducing the thesis' tables"),
+             "codegen": (_codegen, "assembling the controller and the plant")}

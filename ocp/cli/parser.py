@@ -1,0 +1,135 @@
+"""The ``semiactive`` command line's arguments (:func:`build_parser`)."""
+from __future__ import annotations
+
+import argparse
+
+from ocp.factory import CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES
+from ocp.integrators import IMPLICIT_METHODS, integrator_names
+from ocp.optimize.identify import MODELS as IDENTIFIABLE
+
+__all__ = ["build_parser", "DEFAULT_COMPARE_PLOT", "DEFAULT_VOLTAGES", "ISO_OPTIONS"]
+
+DEFAULT_COMPARE_PLOT = "semiactive_compare.png"
+#: voltages of ``semiactive damper`` when --voltage is not given
+DEFAULT_VOLTAGES = (0.0, 0.75, 1.5, 2.25)
+#: ISO 8608 options and their defaults (given with another road, they are refused)
+ISO_OPTIONS = {"road_class": "C", "generator": "harmonic", "seed": 0}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        self.exit(2, f"semiactive: error: {message}\n")
+
+
+def _debug_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--debug", action="store_true",
+                   help="on an internal error, print the full traceback")
+
+
+def _vehicle_args(p: argparse.ArgumentParser) -> None:
+    """The vehicle, its suspension actuator and its integration."""
+    p.add_argument("--vehicle", default="quarter-car", choices=list(VEHICLES))
+    p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    p.add_argument("--damper", default="ideal", choices=list(CAR_DAMPERS),
+                   help="suspension actuator: the ideal semi-active one or an MR damper model "
+                        "scaled to the car (default ideal)")
+    p.add_argument("--integrator", choices=integrator_names(),
+                   help="default: zoh for linear plants, rk4 for nonlinear ones, rodas4 with "
+                        "an MR damper")
+    p.add_argument("--substeps", type=int,
+                   help="integrator steps per sample with an MR damper (default: steps <= 0.1 ms)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a vehicle parameter (e.g. bs=1500) or b_min/b_max; repeatable")
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    _vehicle_args(p)
+    p.add_argument("--road", default="iso8608", choices=list(ROADS))
+    p.add_argument("--road-class", help="ISO 8608 class A..H (default C)")
+    p.add_argument("--generator", choices=["harmonic", "white-noise"],
+                   help="ISO 8608 road generator (default harmonic)")
+    p.add_argument("--speed", type=float, help="vehicle speed [m/s] (bump, iso8608; default 20)")
+    p.add_argument("--amplitude", type=float,
+                   help="step height / sine amplitude / bump height [m] (default 0.07, 0.07, 0.05)")
+    p.add_argument("--frequency", type=float, help="sine frequency [Hz] (default 1)")
+    p.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
+    p.add_argument("--seed", type=int, help="ISO road seed (default 0)")
+    p.add_argument("--backend", choices=["auto", "c", "vm"],
+                   help="compiled C or the CasADi virtual machine (default auto: C if a "
+                        "compiler works)")
+    p.add_argument("--cache-dir", help="compiled-code cache (default $SEMIACTIVE_CACHE or the "
+                                       "user cache directory)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (png, pdf, svg)")
+    _debug_arg(p)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="semiactive", description="Semi-active suspension design toolkit.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sim = sub.add_parser("simulate", help="simulate one controller on one road")
+    _scenario_args(sim)
+    sim.add_argument("--controller", default="passive", choices=list(CONTROLLERS))
+    sim.add_argument("--horizon", type=int, help="MPC horizon [samples] (default 20)")
+    sim.add_argument("--preview", action="store_true", help="MPC with road preview")
+    sim.add_argument("--out", metavar="FILE.csv", help="save the time series as CSV")
+    cmp_ = sub.add_parser("compare", help="all controllers on one road: table and figure")
+    _scenario_args(cmp_)
+    cmp_.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS),
+                      default=list(CONTROLLERS), help="default: all")
+    cmp_.add_argument("--no-bound", action="store_true",
+                      help="skip the clairvoyant bound (an IPOPT solve of the whole road)")
+    cmp_.set_defaults(plot=None)
+    bnd = sub.add_parser("bound", help="the clairvoyant optimal bound on one road (IPOPT)")
+    _scenario_args(bnd)
+    bnd.set_defaults(dt=2e-3)
+    dmp = sub.add_parser("damper", help="hysteresis loops of an MR damper model")
+    dmp.add_argument("--model", default="spencer", choices=list(DAMPERS))
+    dmp.add_argument("--frequency", type=float, default=2.5, help="stroke frequency [Hz]")
+    dmp.add_argument("--amplitude", type=float, default=0.015, help="stroke amplitude [m]")
+    dmp.add_argument("--voltage", type=float, nargs="+",
+                     help="command voltages [V] (spencer: 0-2.25, default 0 0.75 1.5 2.25; "
+                          "bingham and bouc-wen have no voltage input)")
+    dmp.add_argument("--json", action="store_true", help="print one JSON object")
+    dmp.add_argument("--plot", metavar="FILE", help="force-displacement and force-velocity")
+    dmp.add_argument("--integrator", choices=list(IMPLICIT_METHODS),
+                     help="implicit step (default per model: rodas4 for spencer, radau for "
+                          "bouc-wen)")
+    dmp.add_argument("--cache-dir", help="compiled-code cache")
+    _debug_arg(dmp)
+    idf = sub.add_parser("identify", help="fit Bouc-Wen / Spencer parameters to a CSV record")
+    idf.add_argument("--model", default="bouc-wen", choices=list(IDENTIFIABLE))
+    idf.add_argument("data", metavar="DATA.csv",
+                     help="header t,x,v,force[,voltage] in SI (s, m, m/s, N, V)")
+    idf.add_argument("--fixed", nargs="+", metavar="NAME",
+                     help="parameters held at their initial values (replaces the default: "
+                          "bouc-wen n A; spencer n A eta c1b)")
+    idf.add_argument("--initial", action="append", default=[], metavar="NAME=VALUE",
+                     help="initial guess of a parameter (SI; default the thesis value); "
+                          "repeatable")
+    idf.add_argument("--hessian", default="gauss-newton",
+                     choices=["gauss-newton", "exact", "limited-memory"],
+                     help="IPOPT second derivatives (default gauss-newton)")
+    idf.add_argument("--substeps", type=int, default=1,
+                     help="collocation intervals per sample (default 1)")
+    idf.add_argument("--json", action="store_true", help="print one JSON object")
+    _debug_arg(idf)
+    rep = sub.add_parser("reproduce", help="the thesis' Tables 7.1-7.10, ours beside the thesis'")
+    rep.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
+    rep.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    rep.add_argument("--json", action="store_true", help="print one JSON object")
+    rep.add_argument("--plot", metavar="FILE", help="write the response figure (Figs. 6.16-6.23)")
+    rep.add_argument("--cache-dir", help="compiled-code cache")
+    _debug_arg(rep)
+    gen = sub.add_parser("codegen", help="the controller and the plant as C99 for an ECU or a "
+                                         "HIL rig")
+    _vehicle_args(gen)
+    gen.add_argument("--controller", default="skyhook-continuous",
+                     choices=[c for c in CONTROLLERS if not c.startswith("mpc")],
+                     help="a compiled law (default skyhook-continuous)")
+    gen.add_argument("--out", metavar="DIR", required=True,
+                     help="folder to write into (created; nothing is written elsewhere)")
+    gen.add_argument("--prefix", default="sa", help="prefix of the C identifiers and files")
+    gen.add_argument("--json", action="store_true", help="print one JSON object")
+    _debug_arg(gen)
+    return parser

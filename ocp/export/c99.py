@@ -1,0 +1,173 @@
+"""The controller and the plant as plain C99 a user takes to an ECU or a HIL rig.
+
+:func:`export_c` writes into one directory, and nowhere else:
+
+* ``<p>_model.c`` / ``<p>_model.h`` — CasADi's generated code of the controller step and
+  the plant step (:func:`ocp.sim.assembly.command_controller`,
+  :func:`~ocp.sim.assembly.command_plant`), every parameter baked in;
+* ``<p>.h`` / ``<p>.c`` — the API: sizes and units as macros, the parameters listed, the
+  controller's own state in a struct the caller owns, static workspaces (no heap), libm
+  only;
+* ``main.c`` — the closed loop over a road file (one height [m] per line, one line per
+  sample), printing CSV;
+* ``Makefile``, ``CMakeLists.txt``, ``README.md`` (the API, the sample time, the units, an
+  ECU loop).
+
+:func:`ocp.export.loader.load_export` compiles the written sources and runs them in our
+loop, so an export is tested against the simulation it came from.
+"""
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, fields, is_dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from controllers.base import Controller
+from models._validation import check_positive
+from ocp.export.templates import (API_C, API_H, CMAKE, MAIN_C, MAKEFILE, README)
+from ocp.sim.assembly import actuator_state0, command_controller, command_plant
+from ocp.sim.checks import check_command_input, checked_step_size, choose_integration
+
+__all__ = ["ExportResult", "export_c"]
+
+_PREFIX = re.compile(r"^[a-z][a-z0-9_]{0,20}$")
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What :func:`export_c` wrote.
+
+    Attributes
+    ----------
+    directory : Path
+    files : tuple of str
+        The file names, in ``directory``.
+    prefix : str
+        The C identifiers' prefix.
+    sizes : dict
+        ``nx`` (car), ``na`` (actuators), ``nc`` (controller), ``nu``, ``ny``.
+    dt : float
+        Sample time [s].
+    equilibrium : ndarray
+        ``e``: the car at rest on a road at height ``w`` is ``e·w`` (``<p>_plant_init``).
+    """
+
+    directory: Path
+    files: tuple
+    prefix: str
+    sizes: dict
+    dt: float
+    equilibrium: np.ndarray
+
+
+def _parameters(obj, label: str) -> list:
+    """``label.field = value`` lines of a dataclass (nested ones flattened)."""
+    if not is_dataclass(obj):
+        return []
+    out = []
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if is_dataclass(value):
+            out += _parameters(value, f"{label}.{f.name}")
+        elif not callable(value):
+            out.append(f"{label}.{f.name} = {value!r}")
+    return out
+
+
+def _comment(lines) -> str:
+    return "\n".join(f" *   {line}" for line in lines)
+
+
+def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
+             integrator: str | None = None, substeps: int | None = None,
+             prefix: str = "sa") -> ExportResult:
+    """Write the controller and the plant as C99 into ``directory`` (module docstring).
+
+    Parameters
+    ----------
+    vehicle, actuators, controller
+        As :func:`ocp.sim.simulate.simulate`; the controller must be a compiled law
+        (:class:`~controllers.base.Controller`).
+    directory : path-like
+        Created if needed; files of the same names are replaced, nothing else is touched.
+    dt : float
+        The sample time the code runs at [s].
+    integrator, substeps
+        The plant's integration, as ``simulate`` chooses them by default.
+    prefix : str
+        Prefix of every C identifier and file (lower case, ≤ 21 characters).
+
+    Raises
+    ------
+    ValueError
+        Bad input (as ``simulate``), or a numeric controller.
+    """
+    if not isinstance(controller, Controller):
+        raise ValueError(f"only a compiled law exports to C; "
+                         f"{getattr(controller, 'label', controller)!r} is not one")
+    if not (isinstance(prefix, str) and _PREFIX.match(prefix)):
+        raise ValueError(f"prefix must be a C identifier in lower case (≤ 21 characters), "
+                         f"got {prefix!r}")
+    dt = check_positive("dt", dt)
+    actuators = tuple(actuators) if actuators is not None else vehicle.default_actuators()
+    if len(actuators) != vehicle.nu:
+        raise ValueError(f"{vehicle.name} has {vehicle.nu} controllable force(s), "
+                         f"got {len(actuators)} actuator(s)")
+    scheme, substeps = choose_integration(vehicle, actuators, integrator, substeps, dt)
+    checked_step_size(scheme, vehicle, actuators, dt, substeps)
+    check_command_input(actuators, controller)
+    law = controller.law(vehicle, dt, actuators)
+    ctrl = command_controller(vehicle, actuators, law, dt)
+    plant = command_plant(vehicle, actuators, scheme, dt, substeps)
+    ctrl = ca.Function(f"{prefix}_controller_eval", ctrl.sx_in(), ctrl.call(ctrl.sx_in()),
+                       ctrl.name_in(), ctrl.name_out())
+    plant = ca.Function(f"{prefix}_plant_eval", plant.sx_in(), plant.call(plant.sx_in()),
+                        plant.name_in(), plant.name_out())
+    out = Path(directory).expanduser()
+    out.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator(f"{prefix}_model.c", {"with_header": True, "casadi_real": "double"})
+    cg.add(ctrl)
+    cg.add(plant)
+    cg.generate(str(out) + os.sep)
+
+    nx, nu, ny = vehicle.nx, vehicle.nu, len(vehicle.output_names)
+    na, nc = actuator_state0(actuators, dt).size, law.c0.size
+    e = vehicle.road_equilibrium
+    units = {
+        "x": list(vehicle.state_names), "y": vehicle.output_labels,
+        "command": [a.command_name for a in actuators],
+    }
+    params = (_parameters(vehicle.params, vehicle.name)
+              + [line for i, a in enumerate(actuators) for line in _parameters(a, f"actuator[{i}]")]
+              + _parameters(controller, controller.name))
+    subs = dict(
+        P=prefix, PU=prefix.upper(), NX=nx, NA=na, NC=nc, NU=nu, NY=ny, DT=repr(float(dt)),
+        VEHICLE=vehicle.name, CONTROLLER=controller.label,
+        ACTUATORS=", ".join(getattr(a, "label", "ideal semi-active actuator") for a in actuators),
+        INTEGRATOR=f"{scheme.name}" + (f", {substeps} substeps" if substeps > 1 else ""),
+        STATES=_comment(f"x[{i}] {n}" for i, n in enumerate(units["x"])),
+        OUTPUTS=_comment(f"y[{i}] {n}" for i, n in enumerate(units["y"])),
+        COMMANDS=_comment(f"command[{i}] {vehicle.force_names[i]}: {n}"
+                          for i, n in enumerate(units["command"])),
+        FORCES=_comment(f"u[{i}] {n} [N] (upward on the upper mass)"
+                        for i, n in enumerate(vehicle.force_names)),
+        PARAMETERS=_comment(params),
+        EQUILIBRIUM=", ".join(repr(float(v)) for v in e),
+        A0=", ".join(repr(float(v)) for v in actuator_state0(actuators, dt)) or "0.0",
+        C0=", ".join(repr(float(v)) for v in law.c0) or "0.0",
+        CTRL_ARG=ctrl.sz_arg(), CTRL_RES=ctrl.sz_res(), CTRL_IW=max(ctrl.sz_iw(), 1),
+        CTRL_W=max(ctrl.sz_w(), 1), PLANT_ARG=plant.sz_arg(), PLANT_RES=plant.sz_res(),
+        PLANT_IW=max(plant.sz_iw(), 1), PLANT_W=max(plant.sz_w(), 1),
+    )
+    written = {f"{prefix}.h": API_H, f"{prefix}.c": API_C, "main.c": MAIN_C,
+               "Makefile": MAKEFILE, "CMakeLists.txt": CMAKE, "README.md": README}
+    for name, template in written.items():
+        (out / name).write_text(template.format(**subs))
+    files = (f"{prefix}_model.c", f"{prefix}_model.h", *written)
+    return ExportResult(directory=out.resolve(), files=files, prefix=prefix,
+                        sizes=dict(nx=nx, na=na, nc=nc, nu=nu, ny=ny), dt=float(dt),
+                        equilibrium=np.array(e))
