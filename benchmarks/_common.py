@@ -15,11 +15,10 @@ import casadi as ca
 import numpy as np
 import scipy
 
-from ocp.codegen import build_cached, find_compiler, generated_source
-from ocp.sim.assembly import horizon_function
+from ocp.codegen import find_compiler
 
 __all__ = ["log", "timed", "interleaved", "machine_facts", "add_repeat_arguments",
-           "scipy_repeats", "write_json", "horizon_key", "build_horizon", "table"]
+           "scipy_repeats", "write_json", "table", "record_gap", "metric_gap"]
 
 
 def log(msg: str) -> None:
@@ -39,35 +38,48 @@ def timed(fn, repeats: int):
     return statistics.median(times), times, out
 
 
-def interleaved(tasks: dict, repeats: int, done: dict | None = None) -> dict:
+def interleaved(tasks: dict, repeats: int, done: dict | None = None, *,
+                collect: bool = True) -> dict:
     """Time every task ``repeats`` times, round robin (so a burst of machine load hits
     them alike): ``{key: (median [s], times, last result)}``. ``done`` holds times
-    already measured (they count as repeats)."""
+    already measured (they count as repeats). ``collect``: a ``gc.collect()`` before each
+    call (as :func:`timed`); ``False`` keeps the collector off during the rounds instead
+    (as ``timeit``) — for calls of a millisecond or less, which a collection's walk over
+    the heap leaves with cold caches (1.5–2× slower here)."""
     times = {k: list((done or {}).get(k, [])) for k in tasks}
     last = {}
-    for _ in range(repeats):
-        for key, fn in tasks.items():
-            if len(times[key]) >= repeats:
-                continue
-            gc.collect()
-            start = time.perf_counter()
-            last[key] = fn()
-            times[key].append(time.perf_counter() - start)
+    enabled = gc.isenabled()
+    if not collect:
+        gc.collect()
+        gc.disable()
+    try:
+        for _ in range(repeats):
+            for key, fn in tasks.items():
+                if len(times[key]) >= repeats:
+                    continue
+                if collect:
+                    gc.collect()
+                start = time.perf_counter()
+                last[key] = fn()
+                times[key].append(time.perf_counter() - start)
+    finally:
+        if enabled:
+            gc.enable()
     return {k: (statistics.median(times[k]), times[k], last.get(k)) for k in tasks}
 
 
-def horizon_key(step, n: int) -> bytes:
-    """The cache key material ``ocp.sim.simulate._run_horizon`` uses (same library)."""
-    return generated_source(step) + f"\nhorizon_function(step, {n})".encode()
+def record_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Worst ``max_k |a − b| / max_k |b|`` over the columns of two records (n, m); a
+    column of ``b`` that is all zero is compared absolutely."""
+    scale = np.max(np.abs(b), axis=0)
+    gap = np.max(np.abs(a - b), axis=0)
+    return float(np.max(np.where(scale > 0, gap / np.where(scale > 0, scale, 1.0), gap)))
 
 
-def build_horizon(step, n: int, **opts):
-    """The whole-horizon function built as ``ocp.sim.simulate._run_horizon`` builds it
-    (``closed_loop_step`` → ``horizon_function`` → ``build_cached``): the same cached
-    library ``simulate`` calls. Its ``function(x0, c0, a0, W0, W1)`` returns
-    ``(X, C, A, Y, U, Ud, Command)``."""
-    return build_cached("closed_loop", horizon_key(step, n), lambda: horizon_function(step, n),
-                        **opts)
+def metric_gap(a: dict, b: dict) -> float:
+    """Worst ``|a − b| / |b|`` over the metrics of ``b`` (dicts by name)."""
+    return max(abs(float(a[k]) - float(b[k])) / abs(float(b[k])) if b[k] else
+               abs(float(a[k])) for k in b)
 
 
 def table(head, rows, out=print) -> None:

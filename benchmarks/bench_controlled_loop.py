@@ -1,5 +1,5 @@
-"""Controlled closed loop: our compiled whole-horizon call and ``simulate()`` vs a
-hand-written loop on the SAME exact discretisation, in plain numpy and in numba.
+"""Controlled closed loop: our generated C loop (``ocp.sim.engine``) and ``simulate()`` vs
+a hand-written numba loop on the SAME exact discretisation.
 
 Scenario: the thesis quarter car (``QuarterCar()``, default actuator b ∈ [0, 4000] N·s/m
 on top of bs), 10 s of ISO 8608 class C at 20 m/s (seed 0), dt = 1 ms (10 000 samples),
@@ -9,30 +9,32 @@ cost (``OutputLQR()``), and the fuzzy controller's smooth surface (``FuzzyContro
 
 The peers (``benchmarks/_loops.py``) are what an engineer writes when the simulation
 must be fast: ``x_{k+1} = Φ x_k + Bd u_k + L0 w_k + L1 w_{k+1}`` with ``Φ, Bd, L0, L1``
-from ``vehicle.linear.discretize(dt)`` (the matrices our zoh step uses), the law, the
-clip, and the outputs (body acceleration, tyre deflection, suspension travel) from the
-linear ``C x + D u + E w`` — in a Python loop over numpy arrays, and the same loop in
-numba ``@njit`` (compile time reported apart, excluded from the timings), and numba
-``prange`` over 200 roads (seeds 0–199) on ``numba.set_num_threads(2)``.
+from ``vehicle.linear.discretize(dt)`` (the matrices of our zoh step), the law, the clip,
+and the record our loop writes per sample (states, every output ``C x + D u + E w``,
+applied force, demand, damping coefficient) in numba ``@njit``, one core, JIT excluded
+(reported apart). Two shapes: the quarter car written out in scalars (the peer) and
+plain matrix loops (context).
 
-Ours: the compiled whole-horizon function that ``simulate`` calls (``closed_loop_step``
-→ ``horizon_function`` → ``build_cached``, as ``ocp.sim.simulate._run_horizon``), timed
-three ways: the call plus the conversion of its outputs to numpy (what ``simulate``
-does), the call alone (``DM`` outputs), and the same compiled C evaluated through
-``Function.buffer`` on preallocated numpy arrays (no ``DM`` conversion either way: what
-the generated code itself costs; ``simulate`` does not do this today); ``simulate()``
-end to end on the same road again (its samples and library are cached) and on a new
-road each run (seed 1000, 1001, …: the road is sampled, ~15 ms). Over the 200 roads:
-200 zero-copy calls in a Python loop, and ``function.map(200, "thread", 2)`` (CasADi's
-own threads) zero-copy; numba's batch writes into preallocated arrays too.
+(a) the bare loop: ``compiled_loop(..., metrics=False)`` + ``run_loop`` (record only) vs
+    numba writing the same record; for diagnosis, the same generated C compiled with
+    ``-fno-semantic-interposition`` (not what ``simulate`` uses);
+(b) with the metrics: ours accumulated inside the C loop (``metrics=True``) vs the numba
+    loop accumulating the same metrics as running sums (the Wk filter in the modal form
+    ours uses; dense 8×8 for context), and vs the numba record + ``reference_metrics``
+    in numpy (``tests/scenarios.py``: needs the repo root on the path, ``PYTHONPATH=.``);
+(c) ``simulate()`` end to end on a NEW road each call (seeds 1000, 1001, …) and on the
+    same road again, with a breakdown: road sampling, checks, loop lookup, the run, the
+    result.
 
-Agreement: ``max |a − b| / max |b|`` per quantity (states, force, each output) of every
-peer against our compiled call, the worst reported (expected ~1e-12 or below).
+Agreement: per column of the record ``max|a − b| / max|b|``, the worst over states,
+outputs, force, demand and coefficient; per metric ``|a − b| / |b|``, the worst.
 
-Timed with ``time.perf_counter``, medians of ``--repeats``, interleaved round robin.
+Timed with ``time.perf_counter``, medians of ``--repeats``, interleaved round robin, the
+garbage collector off during the rounds (``_common.interleaved(collect=False)``).
 
-Run: ``python benchmarks/bench_controlled_loop.py [--repeats N] [--roads R] [--json FILE]``
-(about 1–2 minutes on 2 cores). Writes nothing except the optional ``--json`` file.
+Run from the repo root: ``PYTHONPATH=. python benchmarks/bench_controlled_loop.py
+[--repeats N] [--json FILE]`` (about 1 minute). Writes nothing except the optional
+``--json`` file (compiled code goes to the semiactive cache).
 """
 from __future__ import annotations
 
@@ -44,201 +46,252 @@ import argparse  # noqa: E402
 import itertools  # noqa: E402
 import time  # noqa: E402
 
-import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-from _common import build_horizon, interleaved, log, machine_facts, table, write_json  # noqa: E402
-from _loops import (FUZZY, LQR, OUTPUTS, SKYHOOK, LoopModel, batch_outputs,  # noqa: E402
-                    numba_batch, numba_loop, numpy_loop, ZeroCopy)
+from _common import (interleaved, log, machine_facts, metric_gap, record_gap,  # noqa: E402
+                     table, write_json)
+from _loops import (FUZZY, LQR, SKYHOOK, LoopModel, law_params, numba_metrics,  # noqa: E402
+                    numba_record)
 from controllers import OutputLQR, Skyhook  # noqa: E402
-from controllers.fuzzy import FuzzyController, rule_matrix  # noqa: E402
+from controllers.fuzzy import FuzzyController  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
 from ocp import simulate  # noqa: E402
+from ocp.codegen.cache import DEFAULT_FLAGS  # noqa: E402
+from ocp.codegen.kernel import build_loop  # noqa: E402
 from ocp.integrators import get_integrator  # noqa: E402
-from ocp.sim.assembly import actuator_state0, closed_loop_step  # noqa: E402
+from ocp.sim.assembly import closed_loop_step, loop_step  # noqa: E402
+from ocp.sim.checks import check_run_memory, checked_step_size, choose_integration  # noqa: E402
+from ocp.sim.engine import compiled_loop, run_loop  # noqa: E402
+from ocp.sim.result import SimulationResult  # noqa: E402
 
-DURATION, DT, THREADS = 10.0, 1e-3, 2
-CALL = "ours: compiled call + numpy outputs (as simulate)"
-BUFFER = "ours: compiled call, Function.buffer (zero-copy)"
-NUMBA = "numba loop (@njit)"
+try:
+    from tests.scenarios import reference_metrics
+except ImportError:  # not run from the repo root with PYTHONPATH=.
+    reference_metrics = None
+
+DURATION, DT = 10.0, 1e-3
+DIAG_FLAGS = DEFAULT_FLAGS + ("-fno-semantic-interposition",)
+OURS_A = "(a) ours: compiled_loop(metrics=False) + run_loop"
+OURS_A_K = "(a) ours: the same, kernel call alone (LoopKernel.run)"
+OURS_A_D = "(a) ours: same C, -fno-semantic-interposition (diagnosis)"
+NUMBA_A = "(a) numba, written out (peer)"
+NUMBA_A_M = "(a) numba, matrix loops"
+OURS_B = "(b) ours: compiled_loop(metrics=True) + run_loop"
+NUMBA_B = "(b) numba, written out + streaming metrics, modal Wk (peer)"
+NUMBA_B_D = "(b) numba, written out + streaming metrics, dense Wk"
+NUMBA_B_REF = "(b) numba record + reference_metrics (numpy)"
+SIM_SAME = "(c) simulate(), same road"
+SIM_NEW = "(c) simulate(), new road each call"
 
 
 def road(seed: int) -> ISO8608Road:
     return ISO8608Road("C", speed=20.0, seed=seed)
 
 
-def controllers(car):
-    """``(name, controller, law kind, law params)`` for the hand-written loops."""
-    sky = Skyhook("continuous", c_sky=2500.0)
-    lqr = OutputLQR()
-    K = lqr.design(car)[2][0]
-    fuzzy = FuzzyController()
-    s = fuzzy.settings
-    fz = np.concatenate([[s.force_max, s.x_scale, s.v_scale, s.input_sigma], s.input_centres,
-                         rule_matrix(s.output_centres).ravel()])
-    return [("skyhook (continuous, c_sky 2500)", sky, SKYHOOK, np.array([sky.c_sky])),
-            ("clipped LQR (OutputLQR)", lqr, LQR, np.concatenate([K, car.road_equilibrium])),
-            ("fuzzy (smooth surface)", fuzzy, FUZZY, fz)]
+def controllers():
+    """``(name, controller, law kind)``."""
+    return [("skyhook (continuous, c_sky 2500)", Skyhook("continuous", c_sky=2500.0), SKYHOOK),
+            ("clipped LQR (OutputLQR)", OutputLQR(), LQR),
+            ("fuzzy (smooth surface)", FuzzyController(), FUZZY)]
 
 
-def ours_arrays(out):
-    """``(X (N+1, nx), U (N,), Y (N, 3))`` from the compiled call's outputs."""
-    X, _, _, Y, U, _, _ = (np.array(m, dtype=float) for m in out)
-    return X, U, Y
+def record_of(rec) -> np.ndarray:
+    """Our record as one (n, 12) array, columns as the numba loop writes them."""
+    return np.hstack([rec.x, rec.y, rec.u, rec.u_demand, rec.commands])
 
 
-def disagreement(a, b):
-    """Worst ``max|a − b| / max|b|`` over the states (each), the force and the three
-    outputs; ``(X, U, Y)`` as the loops return them (``X`` may lack ``x_N``)."""
-    m = min(a[0].shape[0], b[0].shape[0])
-    pairs = [(a[0][:m, i], b[0][:m, i]) for i in range(a[0].shape[1])]
-    pairs += [(a[1], b[1])] + [(a[2][:, j], b[2][:, j]) for j in range(len(OUTPUTS))]
-    return max(float(np.max(np.abs(p - q)) / np.max(np.abs(q))) for p, q in pairs)
+def diagnosis_kernel(car, acts, ctrl):
+    """The bare loop's generated C compiled with :data:`DIAG_FLAGS` (its own cache entry)."""
+    law = ctrl.law(car, DT, acts)
+    step, _ = loop_step(closed_loop_step(car, acts, law, get_integrator("zoh"), DT), None)
+    return build_loop(step, "closed_loop", 1, flags=DIAG_FLAGS).loop
 
 
-def ours_full(X, U, Y, x0):
-    """Our compiled call's X (x_1 … x_N columns) with x_0 prepended, as the loops return."""
-    return np.vstack([x0[None, :], X.T]), U.reshape(-1), Y.T[:, :len(OUTPUTS)]
+def breakdown(car, acts, ctrl, repeats: int, seeds) -> dict:
+    """Medians [s] of what ``simulate()`` does on a new road, piece by piece."""
+    n = int(round(DURATION / DT))
+    scheme = get_integrator("zoh")
+    loop, _ = compiled_loop(car, acts, ctrl, scheme, DT, 1)
+    w0 = road(0).samples(DT, n)
+    x00 = car.equilibrium(w0[0])
+    rec0 = run_loop(loop, x00, w0)
+    info = {"vehicle": car.name}
+
+    def finite():  # simulate's check of the record, as it is written there
+        x, y, u = rec0.x, rec0.y, rec0.u
+        bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
+                & np.isfinite(u).all(axis=1))
+        return bad.any()
+
+    def result():
+        return SimulationResult.of_run(car, acts, t=np.arange(n) * DT, x=rec0.x,
+                                       road=w0[:-1].copy(), y=rec0.y, u=rec0.u,
+                                       u_demand=rec0.u_demand,
+                                       commands=rec0.commands, dt=DT, info=info,
+                                       metrics=rec0.metrics)
+
+    def checks():
+        s, sub = choose_integration(car, acts, None, None, DT)
+        checked_step_size(s, car, acts, DT, sub)
+        check_run_memory(car, acts, ctrl, n, DT, "horizon")
+
+    tasks = {
+        "road: samples of a new road (chirp-z, 10 001)": lambda: road(next(seeds)).samples(DT, n),
+        "checks (integration, step size, memory)": checks,
+        "compiled_loop: the process's loop (dict hit)": lambda: compiled_loop(
+            car, acts, ctrl, scheme, DT, 1),
+        "x0 = equilibrium(w_0)": lambda: car.equilibrium(w0[0]),
+        "run_loop (metrics in the loop)": lambda: run_loop(loop, x00, w0),
+        "finite check of x, y, u (per row)": finite,
+        "SimulationResult.of_run": result,
+    }
+    return {k: v[0] for k, v in interleaved(tasks, repeats, collect=False).items()}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=7, help="timed runs per method (default 7)")
-    ap.add_argument("--roads", type=int, default=200, help="roads of the batched runs")
+    ap.add_argument("--repeats", type=int, default=51, help="timed runs per method (default 51)")
     ap.add_argument("--json", metavar="FILE", help="write every number to FILE as JSON")
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.roads < 1:
-        ap.error("--repeats and --roads must be >= 1")
+    if args.repeats < 1:
+        ap.error("--repeats must be >= 1")
     wall = time.perf_counter()
-    numba.set_num_threads(min(THREADS, numba.config.NUMBA_NUM_THREADS))
     car = QuarterCar()
     acts = car.default_actuators()
     n = int(round(DURATION / DT))
-    model = LoopModel(car, acts[0], DT)
+    model, dense = LoopModel(car, acts[0], DT), LoopModel(car, acts[0], DT, wk_form="dense")
     w = np.array(road(0).samples(DT, n))
     x0 = car.equilibrium(w[0])
-    a0 = actuator_state0(acts, DT)
-    log(f"sampling {args.roads} roads …")
-    W = np.array([road(s).samples(DT, n) for s in range(args.roads)])
-    x0s = np.array([car.equilibrium(v) for v in W[:, 0]])
     seeds = itertools.count(1000)
 
     log("numba: compiling (first calls) …")
-    t0 = time.perf_counter()
-    numba_loop(model, SKYHOOK, [1.0], x0, w)
-    compile_loop = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    numba_batch(model, SKYHOOK, [1.0], x0s[:2], W[:2])
-    compile_batch = time.perf_counter() - t0
+    jit = {}
+    for label, fn in (("record, written out", lambda: numba_record(model, SKYHOOK, [1.0], x0, w)),
+                      ("record, matrix loops", lambda: numba_record(model, SKYHOOK, [1.0], x0, w,
+                                                                    unrolled=False)),
+                      ("record + metrics", lambda: numba_metrics(model, SKYHOOK, [1.0], x0, w))):
+        t0 = time.perf_counter()
+        fn()
+        jit[label] = time.perf_counter() - t0
 
     report, results = {}, {}
-    for name, ctrl, kind, params in controllers(car):
+    for name, ctrl, kind in controllers():
         log(f"{name}: build and time …")
-        law = ctrl.law(car, DT, acts)
-        step = closed_loop_step(car, acts, law, get_integrator("zoh"), DT)
-        f = build_horizon(step, n).function
-        W0, W1 = w[:-1][None, :], w[1:][None, :]
-        R = args.roads
-        one = ZeroCopy(f, [x0, law.c0, a0, W0, W1])
-        fmap = ZeroCopy(f.map(R, "thread", THREADS),
-                        [x0s, np.tile(law.c0, R), np.zeros(0), W[:, :-1], W[:, 1:]])
-        roads_in = [[np.ascontiguousarray(a) for a in (x0s[r], W[r, :-1], W[r, 1:])]
-                    for r in range(R)]
-
-        def loop_of_calls():
-            for x0r, w0r, w1r in roads_in:
-                one.bind(0, x0r)
-                one.bind(3, w0r)
-                one.bind(4, w1r)
-                one.run()
-            for i, a in ((0, x0), (3, W0), (4, W1)):  # back to road 0
-                one.bind(i, a)
-
-        nb_out = batch_outputs(R, n, car.nx)
-        simulate(road(0), car, ctrl, duration=DURATION, dt=DT)  # warm: library loaded
+        params = law_params(kind, ctrl, car)
+        scheme = get_integrator("zoh")
+        t0 = time.perf_counter()
+        bare, _ = compiled_loop(car, acts, ctrl, scheme, DT, 1, metrics=False)
+        full, _ = compiled_loop(car, acts, ctrl, scheme, DT, 1, metrics=True)
+        made_s = time.perf_counter() - t0
+        diag = diagnosis_kernel(car, acts, ctrl)
+        s0 = np.concatenate([x0, bare.tail0])
+        simulate(road(0), car, ctrl, duration=DURATION, dt=DT)  # warm: the road cached
         tasks = {
-            CALL: lambda: ours_arrays(f(x0, law.c0, a0, W0, W1)),
-            "ours: compiled call, DM outputs": lambda: f(x0, law.c0, a0, W0, W1),
-            BUFFER: one.run,
-            "ours: simulate(), same road": lambda: simulate(road(0), car, ctrl,
-                                                            duration=DURATION, dt=DT),
-            "ours: simulate(), new road": lambda: simulate(road(next(seeds)), car, ctrl,
-                                                           duration=DURATION, dt=DT),
-            "numpy loop": lambda: numpy_loop(model, kind, params, x0, w),
-            NUMBA: lambda: numba_loop(model, kind, params, x0, w),
-            f"[{R} roads] ours: Function.buffer calls in a loop": loop_of_calls,
-            f"[{R} roads] ours: map(R, 'thread', {THREADS}), Function.buffer": fmap.run,
-            f"[{R} roads] numba prange, {THREADS} threads": lambda: numba_batch(
-                model, kind, params, x0s, W, nb_out),
+            OURS_A: lambda: run_loop(bare, x0, w),
+            OURS_A_K: lambda: bare.build.loop.run(s0, w),
+            OURS_A_D: lambda: diag.run(s0, w),
+            NUMBA_A: lambda: numba_record(model, kind, params, x0, w),
+            NUMBA_A_M: lambda: numba_record(model, kind, params, x0, w, unrolled=False),
+            OURS_B: lambda: run_loop(full, x0, w),
+            NUMBA_B: lambda: numba_metrics(model, kind, params, x0, w),
+            NUMBA_B_D: lambda: numba_metrics(dense, kind, params, x0, w),
         }
-        res = interleaved(tasks, args.repeats)
+        if reference_metrics is not None:
+            def numba_ref(kind=kind, params=params):
+                R, _ = numba_record(model, kind, params, x0, w)
+                out = {nm: R[:, car.nx + i] for i, nm in enumerate(car.output_names)}
+                iu = car.nx + len(car.output_names)
+                return reference_metrics(car, out, R[:, iu:iu + 1], DT)
+            tasks[NUMBA_B_REF] = numba_ref
+        tasks[SIM_SAME] = lambda: simulate(road(0), car, ctrl, duration=DURATION, dt=DT)
+        tasks[SIM_NEW] = lambda: simulate(road(next(seeds)), car, ctrl, duration=DURATION,
+                                          dt=DT)
+        for fn in tasks.values():  # warm
+            fn()
+        res = interleaved(tasks, args.repeats, collect=False)
         results[name] = res
+        log(f"{name}: breakdown of simulate() …")
+        parts = breakdown(car, acts, ctrl, args.repeats, seeds)
 
-        # agreement against our compiled call
-        ours = ours_full(*res[CALL][2], x0)
-        sim = res["ours: simulate(), same road"][2]
-        sim_arr = (sim.x, sim.u[:, 0], np.column_stack([sim.outputs[o] for o in OUTPUTS]))
-        one.run()
-        Xz = one.outputs[0].reshape(n, car.nx)
+        # agreement
+        ours_rec = record_of(res[OURS_A][2])
+        ours_full = res[OURS_B][2]
+        sim = res[SIM_SAME][2]
+        R_nb, xf_nb = res[NUMBA_A][2]
+        R_nbm, met_nb, _ = res[NUMBA_B][2]
         agree = {
-            "simulate()": disagreement(sim_arr, ours),
-            "Function.buffer": float(np.max(np.abs(Xz - ours[0][1:]))),
-            "numpy loop": disagreement(res["numpy loop"][2], ours),
-            "numba loop": disagreement(res[NUMBA][2], ours),
+            "record: numba written out vs ours": record_gap(R_nb, ours_rec),
+            "record: numba matrix loops vs ours": record_gap(res[NUMBA_A_M][2][0], ours_rec),
+            "record: numba states equal ours bit for bit": bool(np.array_equal(R_nb[:, :4],
+                                                                                ours_rec[:, :4])),
+            "final state: numba vs ours": float(np.max(np.abs(xf_nb - res[OURS_A][2].x_final))
+                                                / np.max(np.abs(res[OURS_A][2].x_final))),
+            "metrics: numba streaming vs ours": metric_gap(met_nb, ours_full.metrics),
+            "metrics: numba dense Wk vs ours": metric_gap(res[NUMBA_B_D][2][1],
+                                                          ours_full.metrics),
+            "record: metrics=True loop equals metrics=False": bool(np.array_equal(
+                record_of(ours_full), ours_rec)),
+            "simulate() equals run_loop (record, metrics)": bool(
+                np.array_equal(sim.x, ours_full.x) and np.array_equal(sim.u, ours_full.u)
+                and sim.metrics == ours_full.metrics),
         }
-        last = R - 1
-        XL, UL, YL = ours_arrays(f(x0s[last], law.c0, a0, W[last, :-1][None, :],
-                                   W[last, 1:][None, :]))
-        agree[f"numba prange, road {last}"] = disagreement(
-            tuple(o[last] for o in nb_out), ours_full(XL, UL, YL, x0s[last]))
-        Xm = fmap.outputs[0].reshape(R * n, car.nx)[last * n:]
-        agree[f"ours map, road {last}"] = float(np.max(np.abs(Xm - XL.T)))
-        rms = float(np.sqrt(np.mean(ours[2][:, 0] ** 2)))
-        report[name] = {"agreement": agree, "rms_body_acc": rms,
+        if reference_metrics is not None:
+            agree["metrics: reference_metrics (numpy) vs ours"] = metric_gap(
+                res[NUMBA_B_REF][2], ours_full.metrics)
+        report[name] = {"agreement": agree, "breakdown_s": parts, "loops_made_s": made_s,
+                        "metrics": ours_full.metrics,
                         "timings": {k: {"median_s": v[0], "times_s": v[1]}
                                     for k, v in res.items()}}
 
     # ----------------------------------------------------------------- report
     facts = machine_facts()
-    print("\nControlled closed loop: ours vs a hand-written loop on the same exact "
-          "discretisation (numpy, numba)")
+    print("\nControlled closed loop: our generated C loop vs a numba loop on the same exact "
+          "discretisation")
     print(f"QuarterCar(), {road(0).describe()}, {DURATION:g} s at dt = {DT * 1e3:g} ms "
-          f"({n} samples); medians of {args.repeats}, interleaved; batched: {args.roads} "
-          f"roads (seeds 0–{args.roads - 1}) on {THREADS} threads")
+          f"({n} samples); medians of {args.repeats}, interleaved; one core")
     print("machine: " + ", ".join(f"{k} {v}" for k, v in facts.items()))
-    print(f"numba compile time (excluded from the timings): loop {compile_loop:.2f} s, "
-          f"prange batch {compile_batch:.2f} s (once for all three laws)")
+    print("numba JIT (excluded from the timings): " + ", ".join(
+        f"{k} {v:.2f} s" for k, v in jit.items()))
+    if reference_metrics is None:
+        print("(tests.scenarios not importable: run from the repo root with PYTHONPATH=. for "
+              "the reference_metrics row)")
+    summary = {}
     for name, res in results.items():
-        call, nb = res[CALL][0], res[NUMBA][0]
+        rep = report[name]
+        peer_a, peer_b = res[NUMBA_A][0], res[NUMBA_B][0]
         rows = []
         for key, (med, _, _) in res.items():
-            per_run = med / args.roads if key.startswith("[") else med
-            rows.append((key, f"{med * 1e3:.3f}", f"{per_run * 1e3:.4f}", f"{n / per_run:.3g}",
-                         f"{per_run / call:.3g}", f"{per_run / nb:.3g}"))
-        print(f"\n{name}: RMS body acc {report[name]['rms_body_acc']:.4f} m/s²")
-        table(("method", "median [ms]", "per run [ms]", "samples/s", "/ ours call",
-               "/ numba"), rows)
-        print("agreement with our compiled call (worst max|Δ|/max|ref| over states, force, "
-              "body acc, tyre defl., travel; buffer and map: max|Δx|): " + ", ".join(
-                  f"{k} {v:.1e}" for k, v in report[name]["agreement"].items()))
-        R = args.roads
-        bt = res[f"[{R} roads] numba prange, {THREADS} threads"][0]
-        om = res[f"[{R} roads] ours: map(R, 'thread', {THREADS}), Function.buffer"][0]
-        verdict = "WE ARE SLOWER THAN NUMBA" if call > nb else "we are faster than numba"
-        print(f"=> {verdict}: our compiled call as simulate() makes it takes "
-              f"{call / nb:.0f}× the numba loop; the same C called zero-copy "
-              f"{res[BUFFER][0] / nb:.1f}×; over {R} roads our threaded map takes "
-              f"{om / bt:.1f}× numba's prange. simulate() end to end: "
-              f"{res['ours: simulate(), same road'][0] / nb:.0f}× (same road), "
-              f"{res['ours: simulate(), new road'][0] / nb:.0f}× (new road). The numpy loop "
-              f"takes {res['numpy loop'][0] / call:.1f}× our compiled call.")
+            peer = peer_a if key.startswith("(a)") else peer_b
+            rows.append((key, f"{med * 1e3:.3f}", f"{n / med:.3g}", f"{med / peer:.2f}"))
+        print(f"\n{name}: RMS body acc {rep['metrics']['rms_body_acc']:.4f} m/s²; "
+              f"loops made in {rep['loops_made_s']:.2f} s")
+        table(("method", "median [ms]", "samples/s", "/ numba peer ((a): record; (b), (c): "
+               "record + metrics)"), rows)
+        print("simulate() on a new road, piece by piece (medians, ms): " + "; ".join(
+            f"{k} {v * 1e3:.3f}" for k, v in rep["breakdown_s"].items()))
+        print("agreement: " + "; ".join(
+            f"{k} {v:.1e}" if isinstance(v, float) else f"{k}: {v}"
+            for k, v in rep["agreement"].items()))
+        ra, rb = res[OURS_A][0] / peer_a, res[OURS_B][0] / peer_b
+        summary[name] = {"bare_ratio": ra, "metrics_ratio": rb,
+                         "simulate_new_ms": res[SIM_NEW][0] * 1e3,
+                         "simulate_same_ms": res[SIM_SAME][0] * 1e3}
+
+        def verdict(r):
+            return f"WE ARE {r:.2f}x SLOWER" if r > 1 else f"we are {1 / r:.2f}x faster"
+
+        print(f"=> (a) bare loop vs numba written out: {verdict(ra)} "
+              f"(goal within 1.5x: {'met' if ra <= 1.5 else 'NOT met'}); "
+              f"(b) with metrics: {verdict(rb)}; (c) simulate() new road "
+              f"{res[SIM_NEW][0] * 1e3:.2f} ms (goal <= 3 ms: "
+              f"{'met' if res[SIM_NEW][0] <= 3e-3 else 'NOT met'}), same road "
+              f"{res[SIM_SAME][0] * 1e3:.2f} ms")
     total = time.perf_counter() - wall
     print(f"\ntotal wall time {total:.0f} s")
     if args.json:
-        write_json(args.json, {"machine": facts, "compile_s": {"loop": compile_loop,
-                                                               "batch": compile_batch},
-                               "roads": args.roads, "results": report, "total_s": total})
+        write_json(args.json, {"machine": facts, "jit_s": jit, "repeats": args.repeats,
+                               "results": report, "summary": summary, "total_s": total})
     return 0
 
 
