@@ -26,15 +26,25 @@ def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def timed(fn, repeats: int):
-    """Median wall time [s] of ``repeats`` calls of ``fn`` (gc collected before each),
-    all the times, and the last result."""
+def timed(fn, repeats: int, *, collect: bool = True):
+    """Median wall time [s] of ``repeats`` calls of ``fn`` (gc collected before each, or,
+    with ``collect=False``, the collector off: see :func:`interleaved`), all the times,
+    and the last result."""
     times, out = [], None
-    for _ in range(repeats):
+    enabled = gc.isenabled()
+    if not collect:
         gc.collect()
-        start = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - start)
+        gc.disable()
+    try:
+        for _ in range(repeats):
+            if collect:
+                gc.collect()
+            start = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - start)
+    finally:
+        if enabled:
+            gc.enable()
     return statistics.median(times), times, out
 
 

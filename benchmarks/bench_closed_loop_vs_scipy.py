@@ -15,10 +15,10 @@ grid t_0 … t_{N−1} (and the same for the body acceleration).
 
 Timed (``time.perf_counter``, median of repeats, all in this one process):
 
-* ours, exact ZOH/FOH and RK4: ``simulate(...)`` end to end (road sampling, loop
-  assembly, cache lookup, run, metrics) and the bare compiled whole-horizon call
-  ``b.function(x0, c0, a0, W0, W1)`` (``a0`` empty: ideal actuators), built once as
-  ``ocp.sim.simulate._run_horizon`` does; the CasADi VM (``backend="vm"``) for context;
+* ours, exact ZOH/FOH and RK4: ``simulate(...)`` end to end (checks, the road's samples,
+  the process's compiled loop, the run with its metrics, the result) and the bare
+  generated C loop, ``run_loop`` of ``compiled_loop(..., metrics=False)`` (the record
+  only); the CasADi VM (``backend="vm"``: ``mapaccum`` of the same step) for context;
 * ``scipy.signal.lsim(..., interp=True)``: the exact solution of this linear system
   for a first-order-hold input — the same discretisation as our zoh, so the strongest
   peer for the passive linear car; its states are compared with ours (expected ~1e-15);
@@ -30,7 +30,8 @@ Timed (``time.perf_counter``, median of repeats, all in this one process):
   (the sweep lives in ``benchmarks/_ode_sweep.py``).
 
 Timed runs are interleaved round robin so that load bursts on a shared machine hit
-every variant alike.
+every variant alike; ours (sub-millisecond to a few ms) with the garbage collector off
+during the rounds rather than a collection before each call (``_common.interleaved``).
 
 Run: ``python benchmarks/bench_closed_loop_vs_scipy.py [--repeats N] [--json FILE]``.
 Writes nothing except the optional ``--json`` file (compiled code goes to the normal
@@ -50,16 +51,18 @@ import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from _common import (add_repeat_arguments, build_horizon, horizon_key,  # noqa: E402
-                     interleaved, log, machine_facts, scipy_repeats, timed, write_json)
+from _common import (add_repeat_arguments, interleaved, log, machine_facts,  # noqa: E402
+                     scipy_repeats, timed, write_json)
 from _ode_sweep import run_scipy  # noqa: E402
 from controllers import Passive  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
 from ocp import simulate  # noqa: E402
+from ocp.codegen.kernel import build_loop  # noqa: E402
 from ocp.integrators import get_integrator  # noqa: E402
-from ocp.sim.assembly import closed_loop_step, horizon_function  # noqa: E402
-from ocp.sim.metrics import compute_metrics  # noqa: E402
+from ocp.sim.assembly import closed_loop_step, loop_step  # noqa: E402
+from ocp.sim.engine import compiled_loop, run_loop  # noqa: E402
+from ocp.sim.metrics import metric_accumulator  # noqa: E402
 
 DURATION, DT = 10.0, 1e-3
 REF = dict(method="DOP853", rtol=1e-12, atol=1e-14, max_step=DT)
@@ -118,6 +121,8 @@ VARIANTS = (("zoh", "auto"), ("zoh", "vm"), ("rk4", "auto"))  # (integrator, bac
 def run_ours(prob: Problem, errors: Errors, repeats: int) -> tuple[list, dict]:
     """Rows for our loop (C and VM, zoh and rk4) and a breakdown of simulate()."""
     sim_kw = dict(duration=DURATION, dt=DT)
+    acts = prob.car.default_actuators()
+    iacc = prob.car.output_names.index("body_acc")
     tasks, info = {}, {}
     for integ, backend in VARIANTS:
         # warm-up: compiles on a cache miss, loads the library otherwise
@@ -125,24 +130,19 @@ def run_ours(prob: Problem, errors: Errors, repeats: int) -> tuple[list, dict]:
         r0 = simulate(prob.road, prob.car, prob.controller, integrator=integ, backend=backend,
                       **sim_kw)
         first = time.perf_counter() - first
-        # the bare whole-horizon call, built once like ocp.sim.simulate._run_horizon does
-        law = control_law(prob)
-        step = closed_loop_step(prob.car, prob.car.default_actuators(), law,
-                                get_integrator(integ), DT)
-        b = build_horizon(step, prob.n, backend=backend)
-        W0, W1 = prob.w[:-1][None, :], prob.w[1:][None, :]
-        info[integ, backend] = dict(first=first, r0=r0, b=b)
+        loop, _ = compiled_loop(prob.car, acts, prob.controller, get_integrator(integ), DT, 1,
+                                backend=backend, metrics=False)
+        info[integ, backend] = dict(first=first, r0=r0, loop=loop)
         tasks[integ, backend, "simulate"] = (
             lambda integ=integ, backend=backend: simulate(
                 prob.road, prob.car, prob.controller, integrator=integ, backend=backend,
                 **sim_kw))
-        tasks[integ, backend, "bare"] = (
-            lambda f=b.function, c0=law.c0, W0=W0, W1=W1: f(prob.x0, c0, [], W0, W1))
-    results = interleaved(tasks, repeats)
+        tasks[integ, backend, "bare"] = lambda loop=loop: run_loop(loop, prob.x0, prob.w)
+    results = interleaved(tasks, repeats, collect=False)  # sub-ms calls: see _common
 
     rows, states = [], {}
     for integ, backend in VARIANTS:
-        r0, b = info[integ, backend]["r0"], info[integ, backend]["b"]
+        r0, loop = info[integ, backend]["r0"], info[integ, backend]["loop"]
         med, times, r = results[integ, backend, "simulate"]
         assert np.array_equal(r.x, r0.x)
         e_xs, e_acc = errors(r.x[:, 0], r.outputs["body_acc"])
@@ -152,19 +152,19 @@ def run_ours(prob: Problem, errors: Errors, repeats: int) -> tuple[list, dict]:
                          err_xs=e_xs, err_acc=e_acc, median_s=med, times_s=times,
                          first_call_s=info[integ, backend]["first"],
                          cache_hit=r0.info["cache_hit"]))
-        med, times, out = results[integ, backend, "bare"]
-        X, _, _, Y, _, _, _ = (np.array(m, dtype=float) for m in out)
-        x = np.vstack([prob.x0[None, :], X[:, :-1].T])
-        if not (np.array_equal(x, r.x) and np.array_equal(Y[0], r.outputs["body_acc"])):
-            log(f"WARNING: bare call and simulate() differ ({integ}, {b.backend})")
-        e_xs, e_acc = errors(x[:, 0], Y[0])
-        rows.append(dict(method=f"{'compiled' if b.backend == 'c' else 'VM'} call {integ}",
-                         settings=f"backend={b.backend}, b.function(x0,c0,a0,W0,W1)",
-                         integrator=integ, backend=b.backend, requested=backend, kind="bare",
+        med, times, rec = results[integ, backend, "bare"]
+        be = loop.build.backend
+        if not (np.array_equal(rec.x, r.x) and np.array_equal(rec.y[:, iacc],
+                                                               r.outputs["body_acc"])):
+            log(f"WARNING: bare loop and simulate() differ ({integ}, {be})")
+        e_xs, e_acc = errors(rec.x[:, 0], rec.y[:, iacc])
+        rows.append(dict(method=f"{'C' if be == 'c' else 'VM'} loop {integ}",
+                         settings=f"backend={be}, run_loop, metrics=False",
+                         integrator=integ, backend=be, requested=backend, kind="bare",
                          err_xs=e_xs, err_acc=e_acc, median_s=med, times_s=times))
-        states[integ, b.backend] = x
+        states[integ, be] = rec.x
         if (integ, backend) == ("zoh", "auto"):
-            info["x_next"] = X.T  # x_1 … x_N of the exact discretisation
+            info["x_next"] = np.vstack([rec.x[1:], rec.x_final])  # x_1 … x_N
     c, v = states.get(("zoh", "c")), states.get(("zoh", "vm"))
     extra = {"c_equals_vm_bitwise": None if c is None or v is None
              else bool(np.array_equal(c, v))}
@@ -194,35 +194,42 @@ def control_law(prob: Problem):
 
 
 def simulate_breakdown(prob: Problem, repeats: int) -> dict:
-    """Median time of the pieces simulate() runs on every call (zoh, C)."""
-    law = control_law(prob)
-    step = closed_loop_step(prob.car, prob.car.default_actuators(), law, get_integrator("zoh"),
-                            DT)
+    """Median time of the pieces of simulate() (zoh, C): those of every call, and those
+    paid once per configuration and process (assembly, code generation, cache lookup)."""
+    acts = prob.car.default_actuators()
+    zoh = get_integrator("zoh")
+
+    def assemble():
+        law = control_law(prob)
+        acc = metric_accumulator(prob.car, DT)
+        return loop_step(closed_loop_step(prob.car, acts, law, zoh, DT), acc.step)[0]
+
+    step = assemble()
+    bare, _ = compiled_loop(prob.car, acts, prob.controller, zoh, DT, 1, metrics=False)
+    full, _ = compiled_loop(prob.car, acts, prob.controller, zoh, DT, 1)
+    def med(fn):  # sub-ms calls: the collector off (see _common.interleaved)
+        return timed(fn, repeats, collect=False)[0]
+
     parts = {}
-    parts["road.sample, 10 001 samples (a new road: no cache)"] = timed(
-        lambda: prob.road.sample(prob.t), repeats)[0]
-    parts["road.samples (the same road again: cache hit)"] = timed(
-        lambda: prob.road.samples(DT, prob.n), repeats)[0]
-    parts["plant/law/closed_loop_step assembly (incl. expm)"] = timed(
-        lambda: closed_loop_step(prob.car, prob.car.default_actuators(),
-                                 control_law(prob), get_integrator("zoh"), DT),
-        repeats)[0]
-    parts["cache key: generated_source(one-step function)"] = timed(
-        lambda: horizon_key(step, prob.n), repeats)[0]
-    med, _, b = timed(lambda: build_horizon(step, prob.n), repeats)
-    parts["build_cached() on a cache hit (key + hash + load)"] = med
-    parts["horizon_function: mapaccum graph (cache miss / VM only)"] = timed(
-        lambda: horizon_function(step, prob.n), repeats)[0]
-    W0, W1 = prob.w[:-1][None, :], prob.w[1:][None, :]
-    parts["compiled call"] = timed(lambda: b.function(prob.x0, law.c0, [], W0, W1), repeats)[0]
-    r = simulate(prob.road, prob.car, prob.controller, duration=DURATION, dt=DT)
-    parts["compute_metrics"] = timed(
-        lambda: compute_metrics(prob.car, r.outputs, r.u, DT), repeats)[0]
+    parts["road.sample, 10 001 samples (a new road: no cache)"] = med(
+        lambda: prob.road.sample(prob.t))
+    parts["road.samples (the same road again: cache hit)"] = med(
+        lambda: prob.road.samples(DT, prob.n))
+    parts["once: law + closed_loop_step + loop_step (incl. expm)"] = med(assemble)
+    parts["once: build_loop on a cache hit (source + hash + load)"] = med(
+        lambda: build_loop(step, "closed_loop", 1))
+    parts["compiled_loop: the process's loop (dict hit)"] = med(
+        lambda: compiled_loop(prob.car, acts, prob.controller, zoh, DT, 1))
+    parts["run_loop, bare (metrics=False)"] = med(lambda: run_loop(bare, prob.x0, prob.w))
+    parts["run_loop, metrics accumulated in the loop"] = med(
+        lambda: run_loop(full, prob.x0, prob.w))
+    parts["simulate(), same road, end to end"] = med(
+        lambda: simulate(prob.road, prob.car, prob.controller, duration=DURATION, dt=DT))
     return parts
 
 
 def fmt_ms(s):
-    return f"{s * 1e3:10.2f}"
+    return f"{s * 1e3:10.3f}"
 
 
 def main(argv=None) -> int:
@@ -282,13 +289,13 @@ def main(argv=None) -> int:
           f"{rhs_us:.2f} us per call by itself")
 
     def ratio_pair(integ, t):
-        """scipy time / our (simulate(), bare call) time, both with the default backend."""
+        """scipy time / our (simulate(), bare loop) time, both with the default backend."""
         sim, bare = (next(r for r in ours if r["integrator"] == integ and r["kind"] == kind
                           and r["requested"] == "auto") for kind in ("simulate", "bare"))
         return f"{t / sim['median_s']:8.1f}", f"{t / bare['median_s']:8.0f}"
 
     head = (f"{'method':<24} {'settings':<38} {'err x_s':>9} {'err acc':>9} "
-            f"{'median ms':>10} {'steps/s':>10} {'nfev':>8} {'ratio/sim':>9} {'ratio/call':>10}")
+            f"{'median ms':>10} {'steps/s':>10} {'nfev':>8} {'ratio/sim':>9} {'ratio/loop':>10}")
     print("\n" + head)
     print("-" * len(head))
     for r in ours:
@@ -301,7 +308,7 @@ def main(argv=None) -> int:
           f"{'':>8} {rs:>9} {rb:>10}  (ratio vs our zoh)")
     for integ in ("zoh", "rk4"):
         print(f"-- scipy at our {integ} accuracy (err x_s <= {targets[integ]:.1e}); ratio = "
-              f"scipy time / our {integ} time (simulate(), compiled call)")
+              f"scipy time / our {integ} time (simulate(), bare C loop)")
         for m in matched:
             if m["integrator"] != integ:
                 continue
@@ -321,7 +328,7 @@ def main(argv=None) -> int:
                   f"{run['err_acc']:9.1e} {fmt_ms(m['median_s'])} "
                   f"{n / m['median_s']:10.3g} {run['nfev']:8d} {rs:>9} {rb:>10}{note}")
 
-    print(f"\nscipy.signal.lsim (interp=True) vs our compiled zoh call, states x_1 … x_N: "
+    print(f"\nscipy.signal.lsim (interp=True) vs our C zoh loop, states x_1 … x_N: "
           f"max |diff| = {lsim['max_abs_diff']:.1e} (m, m/s), max per-state relative "
           f"{lsim['max_rel_diff']:.1e}: the same discretisation, computed independently")
     print("\nscipy sweep (one run each, atol = rtol*1e-3):")
@@ -331,9 +338,10 @@ def main(argv=None) -> int:
         print(f"{s['method']:<6} {s['max_step']:<12} {s['rtol']:7.0e} {s['err_xs']:9.1e} "
               f"{s['err_acc']:9.1e} {s['time_s'] * 1e3:9.1f} {s['nfev']:8d}")
 
-    print("\nwhere simulate() spends its time (zoh, C, cache hit; medians):")
+    print("\nwhere simulate() spends its time (zoh, C; medians; 'once' = per configuration "
+          "and process):")
     for k, v in extra["breakdown"].items():
-        print(f"  {k:<52} {v * 1e3:9.2f} ms")
+        print(f"  {k:<56} {v * 1e3:9.3f} ms")
     first = [r for r in ours if r["kind"] == "simulate"]
     print("first simulate() call (warm-up): " + ", ".join(
         f"{r['integrator']}/{r['backend']} {r['first_call_s']:.2f} s"
