@@ -28,7 +28,7 @@ __all__ = ["ADD", "SHADD"]
 
 def _switching_law(name, vehicle, actuators, rule) -> ControlLaw:
     """Law whose state is the last coefficient per damper; ``rule(a, va, v) -> bool``."""
-    x, w, c = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", 1), ca.SX.sym("c", vehicle.nu)
+    x, w, c = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", vehicle.nw), ca.SX.sym("c", vehicle.nu)
     channels = damper_channels(vehicle, x)
     u_prev = ca.vertcat(*[-c[i] * v for i, (_, _, v) in enumerate(channels)])
     accel = upper_acceleration(vehicle, x, u_prev, w)

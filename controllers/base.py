@@ -56,7 +56,7 @@ class ControlLaw:
     @staticmethod
     def stateless(name: str, vehicle, expression) -> "ControlLaw":
         """A memoryless law from ``expression(x, w) -> u_demand`` (CasADi SX)."""
-        x, w, c = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", 1), ca.SX.sym("c", 0)
+        x, w, c = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", vehicle.nw), ca.SX.sym("c", 0)
         u = ca.vertcat(expression(x, w))
         f = ca.Function(name, [x, w, c], [u, c], ["x", "w", "c"], ["u_demand", "c_next"])
         return ControlLaw(f, np.zeros(0))

@@ -64,8 +64,10 @@ def lqr_gain(A, B, Q, R, N=None):
 
 
 def _relative(vehicle, x, w):
-    """Deviation ``x − e·w`` from the static equilibrium on the road's current height."""
-    return x - ca.DM(vehicle.road_equilibrium) * w[0]
+    """Deviation ``x − E·w`` from the static equilibrium on the road's current heights."""
+    if vehicle.nw == 1:
+        return x - ca.DM(vehicle.road_equilibrium) * w[0]
+    return x - ca.mtimes(ca.DM(vehicle.road_equilibrium_matrix), w)
 
 
 @dataclass(frozen=True)
@@ -188,7 +190,7 @@ class OutputLQR(Controller):
         aug = wk_augmented(lin.A, lin.B, (lin.L,), Cz, Dz, Ez, dt)  # the sampled filter
         ad, bd = aug.filter_A, aug.filter_B
         nx, nf = vehicle.nx, ad.shape[0]
-        x, w, c = ca.SX.sym("x", nx), ca.SX.sym("w", 1), ca.SX.sym("c", nf)
+        x, w, c = ca.SX.sym("x", nx), ca.SX.sym("w", vehicle.nw), ca.SX.sym("c", nf)
         u = -ca.mtimes(ca.DM(K[:, :nx]), _relative(vehicle, x, w)) - ca.mtimes(ca.DM(K[:, nx:]), c)
         v = vehicle.damper_velocity(x)
         delivered = ca.vertcat(*[a.delivered_force(u[i], v[i]) for i, a in enumerate(actuators)])

@@ -162,16 +162,17 @@ class FuzzyController(Controller):
         mode = self.settings.scaling
         return "fuzzy" if mode == "fixed" else f"fuzzy ({mode} scaling)"
 
-    def _channels(self, vehicle):
-        """``(position, velocity, force_max, x_scale, v_scale)`` of each controlled force."""
+    def _channels(self, vehicle, x):
+        """``(position, velocity, force_max, x_scale, v_scale)`` of each controlled force: the
+        absolute position [m] and velocity [m/s] of the point above its damper (the body's,
+        at that corner), with the seat's settings for a seat damper."""
         s = self.settings
-        body = ("xs", "vs", s.force_max, s.x_scale, s.v_scale)
-        if vehicle.nu == 1:
-            return [body]
-        if vehicle.nu == 2:
-            return [body, ("xp", "vp", s.seat_force_max, s.seat_x_scale, s.seat_v_scale)]
-        raise ValueError(f"FuzzyController supports one or two controllable forces "
-                         f"(quarter car, seat model); {vehicle.name} has {vehicle.nu}.")
+        out = []
+        for name, (z_up, v_up, _, _) in zip(vehicle.force_names, vehicle.damper_points(x)):
+            seat = "seat" in name
+            out.append((z_up, v_up) + ((s.seat_force_max, s.seat_x_scale, s.seat_v_scale)
+                                       if seat else (s.force_max, s.x_scale, s.v_scale)))
+        return out
 
     def law(self, vehicle, dt: float, actuators: tuple) -> ControlLaw:
         """The law for ``vehicle`` at sample time ``dt`` [s]; ``actuators`` are not used
@@ -183,15 +184,14 @@ class FuzzyController(Controller):
         """
         s = self.settings
         dt = check_positive("dt", dt)
-        channels = self._channels(vehicle)
         adaptive = s.scaling == "adaptive"
-        x, w = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", 1)
+        x, w = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", vehicle.nw)
+        channels = self._channels(vehicle, x)
         c = ca.SX.sym("c", 2 * len(channels) if adaptive else 0)
         lam = math.exp(-dt / s.forgetting_time)
         floors = (s.x_scale_min, s.v_scale_min)
         forces, c_next = [], []
-        for k, (pos, vel, f_max, x_scale, v_scale) in enumerate(channels):
-            x_s, v_s = x[vehicle.state_index(pos)], x[vehicle.state_index(vel)]
+        for k, (x_s, v_s, f_max, x_scale, v_scale) in enumerate(channels):
             if adaptive:  # running peak envelopes m_k = max(|s_k|, λ m_{k−1}, m_min)
                 x_scale, v_scale = (ca.fmax(ca.fmax(ca.fabs(sig), lam * c[2 * k + m]), floors[m])
                                     for m, sig in enumerate((x_s, v_s)))

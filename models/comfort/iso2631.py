@@ -184,7 +184,19 @@ def wd_filter() -> WeightingFilter:
     return _weighting("Wd", 0.4, 100.0, 2.0, 2.0, 0.63, None)
 
 
-_WEIGHTINGS = {"Wk": wk_filter, "Wd": wd_filter}
+@lru_cache(maxsize=None)
+def we_filter() -> WeightingFilter:
+    """We, rotational whole-body vibration of a seated person (rx roll, ry pitch, rz yaw):
+    6 states; input an angular acceleration [rad/s²].
+
+    f1 = 0.4 Hz, f2 = 100 Hz, f3 = f4 = 1.0 Hz, Q4 = 0.63, no upward step (ISO 2631-1
+    Table A.2). For comfort ISO multiplies the weighted rx, ry, rz values by 0.63, 0.4 and
+    0.2 m/rad before combining them with the translational axes.
+    """
+    return _weighting("We", 0.4, 100.0, 1.0, 1.0, 0.63, None)
+
+
+_WEIGHTINGS = {"Wk": wk_filter, "Wd": wd_filter, "We": we_filter}
 
 
 def _check_dt(dt: float) -> float:

@@ -57,6 +57,26 @@ class Road(abc.ABC):
             return _grid_samples(self, dt, n)
         return _grid_samples_cached(self, dt, n)
 
+    def delayed_samples(self, dt: float, n: int, delay: float) -> np.ndarray:
+        """The road reached ``delay`` [s] later, at ``t_k = k·dt``, ``k = 0 … n``:
+        ``x_r(k·dt − delay)`` [m] (a rear wheel: delay = wheelbase / speed).
+
+        The road is a function of time, so the delayed samples are exact (no rounding of
+        the delay to whole samples); a road that exists only on its sample grid overrides
+        this and interpolates.
+        """
+        if delay == 0.0:
+            return self.samples(dt, n)
+        t = np.arange(n + 1) * dt - delay
+        w = np.asarray(self.sample(t), dtype=float)
+        w.flags.writeable = False
+        return w
+
+    def right_track(self) -> "Road":
+        """The road under the right wheels when this one is under the left: the same road
+        (a step or a bump spans the lane); a random road gives its own second track."""
+        return self
+
     @abc.abstractmethod
     def _displacement(self, t: np.ndarray) -> np.ndarray:
         """x_r [m] at the finite float times `t` [s], same shape."""

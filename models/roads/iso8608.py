@@ -11,7 +11,7 @@ one-sided PSD is G_d(f) = G_d(n = f/V) / V.
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from types import MappingProxyType
 from typing import ClassVar
@@ -245,6 +245,12 @@ class ISO8608Road(Road):
         t must be 1-D, increasing and uniformly spaced. Not band-limited.
 
     `n_min`, `n_max` and `n_harmonics` only affect the harmonic generator.
+
+    ``track`` numbers the parallel tracks of one road: track 0 draws its random numbers
+    from ``default_rng(seed)``, track ``j > 0`` from ``default_rng([seed, j])`` — an
+    independent realisation of the same class (:meth:`right_track`: the right wheels'
+    track, independent of the left; no ISO 8608 cross-track coherence model is applied,
+    which is the harder case for roll).
     """
 
     road_class: str = "C"  # ISO 8608 class "A".."H", case-insensitive, stored upper-case
@@ -255,6 +261,7 @@ class ISO8608Road(Road):
     n_min: float = N_MIN  # lowest spatial frequency [cycle/m], > 0
     n_max: float = N_MAX  # highest spatial frequency [cycle/m], > n_min
     n_harmonics: int = 2000  # number of cosines N of the harmonic generator, >= 1
+    track: int = 0  # which parallel track of the road (0 left, 1 right), >= 0
 
     kind: ClassVar[str] = "iso8608"
 
@@ -280,12 +287,14 @@ class ISO8608Road(Road):
             raise ValueError(
                 f"ISO8608Road.n_max ({self.n_max!r}) must exceed n_min ({self.n_min!r})."
             )
-        for name in ("seed", "n_harmonics"):
+        for name in ("seed", "n_harmonics", "track"):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
                 raise ValueError(f"ISO8608Road.{name} must be an integer, got {value!r}.")
-        if self.seed < 0:
-            raise ValueError(f"ISO8608Road.seed must be non-negative, got {self.seed!r}.")
+        for name in ("seed", "track"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"ISO8608Road.{name} must be non-negative, got "
+                                 f"{getattr(self, name)!r}.")
         if self.n_harmonics < 1:
             raise ValueError(
                 f"ISO8608Road.n_harmonics must be at least 1, got {self.n_harmonics!r}."
@@ -322,7 +331,7 @@ class ISO8608Road(Road):
     def coefficients(self) -> np.ndarray:
         """The harmonics' complex amplitudes ``√(2 G_d(n_i) Δn)·e^{jφ_i}`` [m]."""
         amplitude = _amplitudes(self.gd0, self.n_min, self.n_max, self.n_harmonics)
-        phase = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, amplitude.size)
+        phase = self._rng().uniform(0.0, 2.0 * np.pi, amplitude.size)
         return amplitude * np.exp(1j * phase)
 
     def _harmonic(self, t: np.ndarray) -> np.ndarray:
@@ -340,9 +349,28 @@ class ISO8608Road(Road):
         b = 2.0 * np.pi * N0 * np.sqrt(self.gd0 * self.speed)
         phi = np.exp(-a * dt)
         sigma = b * np.sqrt(-np.expm1(-2.0 * a * dt) / (4.0 * a))  # σ² = b²(1 − φ²)/(4a)
-        eps = np.random.default_rng(self.seed).standard_normal(t.size)
+        eps = self._rng().standard_normal(t.size)
         # z_0 = 0, z_{k+1} = φ z_k + σ ε_k
         return lfilter([0.0, sigma], [1.0, -phi], eps)
+
+    def _rng(self) -> np.random.Generator:
+        return np.random.default_rng(self.seed if self.track == 0 else [self.seed, self.track])
+
+    def right_track(self) -> "ISO8608Road":
+        """The right wheels' track: an independent realisation (``track=1``)."""
+        return replace(self, track=1)
+
+    def delayed_samples(self, dt: float, n: int, delay: float) -> np.ndarray:
+        """As :meth:`Road.delayed_samples`; the white-noise road exists only on its grid, so
+        it is generated from ``ceil(delay/dt)`` samples earlier and interpolated linearly
+        at ``k·dt − delay`` (the simulator's first-order hold of the road)."""
+        if self.generator == "harmonic" or delay == 0.0:
+            return super().delayed_samples(dt, n, delay)
+        back = int(np.ceil(delay / dt - 1e-12))
+        grid = (np.arange(n + 1 + back) - back) * dt
+        w = np.interp(np.arange(n + 1) * dt - delay, grid, self.sample(grid))
+        w.flags.writeable = False
+        return w
 
     def max_frequency(self) -> float | None:
         """V·n_max [Hz] for the harmonic generator, None for white noise."""
@@ -353,4 +381,5 @@ class ISO8608Road(Road):
         return (
             f"ISO 8608 class {self.road_class} (Gd(n0)={self.gd0 * 1e6:g}e-6 m^3{table}), "
             f"{self.speed:g} m/s, {self.generator}, seed {self.seed}"
+            + (f", track {self.track}" if self.track else "")
         )

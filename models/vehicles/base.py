@@ -19,7 +19,7 @@ from scipy.linalg import expm
 
 from models.actuators.ideal import SemiActiveActuator
 
-__all__ = ["Vehicle", "LinearModel", "GRAVITY"]
+__all__ = ["Vehicle", "LinearModel", "GRAVITY", "output_unit"]
 
 GRAVITY = 9.80665  # m/s², standard gravity
 
@@ -81,13 +81,18 @@ class LinearModel:
         phi, g0, g1 = E[:n, :n], E[:n, n:2 * n], E[:n, 2 * n:]
         return phi, g0 @ self.B, (g0 - g1 / dt) @ self.L, (g1 / dt) @ self.L
 
-    def frequency_response(self, f: np.ndarray) -> np.ndarray:
-        """Complex response of every output to the road input, ``C(jωI − A)⁻¹L + E``.
+    def frequency_response(self, f: np.ndarray, delays=None) -> np.ndarray:
+        """Complex response of every output to the road, ``C(jωI − A)⁻¹L d + E d``.
+
+        Road input ``i`` is the road delayed by ``delays[i]`` [s] (``d_i = e^{−jωτ_i}``;
+        default: no delays — with one road input, ``C(jωI − A)⁻¹L + E``).
 
         Parameters
         ----------
         f : array_like
             Frequencies [Hz].
+        delays : array_like, optional
+            One delay [s] per road input (a car's rear wheels: wheelbase / speed).
 
         Returns
         -------
@@ -95,11 +100,13 @@ class LinearModel:
             Output per metre of road displacement amplitude (e.g. (m/s²)/m).
         """
         f = np.atleast_1d(np.asarray(f, dtype=float))
-        n = self.A.shape[0]
+        n, nw = self.A.shape[0], self.L.shape[1]
+        tau = np.zeros(nw) if delays is None else np.asarray(delays, dtype=float).reshape(nw)
         out = np.empty((f.size, self.C.shape[0]), dtype=complex)
         for i, fi in enumerate(f):
-            xw = np.linalg.solve(2j * np.pi * fi * np.eye(n) - self.A, self.L[:, 0])
-            out[i] = self.C @ xw + self.E[:, 0]
+            d = np.exp(-2j * np.pi * fi * tau)
+            xw = np.linalg.solve(2j * np.pi * fi * np.eye(n) - self.A, self.L @ d)
+            out[i] = self.C @ xw + self.E @ d
         return out
 
 
@@ -119,8 +126,13 @@ class Vehicle(ABC):
     #: metric names of the controllable forces, one per input
     force_names: tuple = ("force",)
     #: per controllable damper, the velocity states of the mass above and below it
-    #: (the damper force acts upward on the upper mass, downward on the lower one)
+    #: (the damper force acts upward on the upper mass, downward on the lower one);
+    #: a vehicle whose dampers act on points of a rigid body overrides :meth:`damper_points`
     damper_ends: tuple = (("vs", "vu"),)
+    #: the road inputs, one per wheel (a quarter car has one)
+    road_input_names: tuple = ("xr [m]",)
+    #: the corners of a vehicle with several (their outputs are suffixed ``_<corner>``)
+    corner_names: tuple = ()
 
     def __init__(self, params):
         self.params = params
@@ -132,6 +144,38 @@ class Vehicle(ABC):
     @property
     def nu(self) -> int:
         return len(self.input_names)
+
+    @property
+    def nw(self) -> int:
+        """Road inputs (wheels)."""
+        return len(self.road_input_names)
+
+    def road_tracks(self, road) -> list:
+        """``(track, delay)`` per road input: the road each wheel rolls on and how much
+        later [s] it reaches it (a single wheel: ``[(road, 0)]``)."""
+        return [(road, 0.0)]
+
+    def road_samples(self, road, dt: float, n: int) -> np.ndarray:
+        """The road under the wheels at ``t_k = k·dt``, ``k = 0 … n`` [m]: ``(n + 1,)`` with
+        one road input, else ``(n + 1, nw)`` (:meth:`road_tracks`, each delayed track
+        sampled exactly: :meth:`models.roads.Road.delayed_samples`)."""
+        if self.nw == 1:
+            return road.samples(dt, n)
+        w = np.column_stack([track.delayed_samples(dt, n, delay)
+                             for track, delay in self.road_tracks(road)])
+        w.flags.writeable = False
+        return w
+
+    def damper_points(self, x) -> list:
+        """Per damper ``(z_upper, v_upper, z_lower, v_lower)``: displacement [m] and velocity
+        [m/s] of its attachments (the force acts upward on the upper one), CasADi
+        expressions of the state; from :attr:`damper_ends` by default."""
+        out = []
+        for upper, lower in self.damper_ends:
+            iu, il = self.state_index(upper), self.state_index(lower)
+            ju, jl = self.state_index("x" + upper[1:]), self.state_index("x" + lower[1:])
+            out.append((x[ju], x[iu], x[jl], x[il]))
+        return out
 
     def state_index(self, symbol: str) -> int:
         """Index of the state named ``symbol`` (``"xs"``, ``"vs"``, ``"xu"``, ``"vp"``, …)."""
@@ -145,6 +189,11 @@ class Vehicle(ABC):
     @abstractmethod
     def static_tire_load(self) -> float:
         """Static tyre load [N] (weight carried by the tyre)."""
+
+    @property
+    def static_tire_loads(self) -> tuple:
+        """Static tyre load [N] of each corner (one corner: :attr:`static_tire_load`)."""
+        return (self.static_tire_load,)
 
     @property
     @abstractmethod
@@ -163,19 +212,24 @@ class Vehicle(ABC):
     def damper_velocity(self, x):
         """Relative velocity across each controllable damper [m/s], one per input."""
 
+    def upper_acceleration(self, x, u, w) -> list:
+        """Absolute acceleration [m/s²] of each damper's upper attachment, with forces
+        ``u`` (the mass above it: from :attr:`damper_ends` by default)."""
+        xdot = self.dynamics(x, u, w)
+        return [xdot[self.state_index(upper)] for upper, _ in self.damper_ends]
+
     def damper_stroke(self, x):
         """Relative displacement across each controllable damper [m] (extension
-        positive), zero at the static equilibrium on any road height: the position states
-        of :attr:`damper_ends` (``vs → xs``)."""
-        pos = {v: self.state_index("x" + v[1:]) for pair in self.damper_ends for v in pair}
-        return ca.vertcat(*[x[pos[upper]] - x[pos[lower]] for upper, lower in self.damper_ends])
+        positive), zero at the static equilibrium on any road height
+        (:meth:`damper_points`)."""
+        return ca.vertcat(*[zu - zl for zu, _, zl, _ in self.damper_points(x)])
 
     def default_actuators(self) -> tuple:
         """One semi-active actuator per controllable force (thesis defaults)."""
         return tuple(SemiActiveActuator() for _ in range(self.nu))
 
     def _symbols(self):
-        return (ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("w", 1))
+        return (ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("w", self.nw))
 
     @cached_property
     def ode(self) -> ca.Function:
@@ -228,29 +282,42 @@ class Vehicle(ABC):
         jac = ca.Function("linearisation", [x, u, w], [ca.jacobian(xdot, x), ca.jacobian(xdot, u),
                                              ca.jacobian(xdot, w), ca.jacobian(y, x),
                                              ca.jacobian(y, u), ca.jacobian(y, w)])
-        mats = [np.array(m, dtype=float) for m in jac(np.zeros(self.nx), np.zeros(self.nu), 0.0)]
+        zero = (np.zeros(self.nx), np.zeros(self.nu), np.zeros(self.nw))
+        mats = [np.array(m, dtype=float) for m in jac(*zero)]
         return LinearModel(*mats, state_names=self.state_names, input_names=self.input_names,
                            output_names=tuple(self.output_labels))
 
     @cached_property
     def road_equilibrium(self) -> np.ndarray:
-        """``e = −A⁻¹L``: the state at rest on a road raised by 1 m, so that the static
-        equilibrium on a road at height ``w`` is ``x = e·w`` (of the linearisation)."""
+        """``e = −A⁻¹L·1``: the state at rest on a road raised by 1 m (under every wheel), so
+        that the static equilibrium on a road at height ``w`` is ``x = e·w`` (of the
+        linearisation)."""
         lin = self.linear
-        e = np.linalg.solve(lin.A, -lin.L[:, 0])
+        e = np.linalg.solve(lin.A, -lin.L.sum(axis=1))
         e.flags.writeable = False
         return e
 
-    def equilibrium(self, w: float) -> np.ndarray:
-        """Static equilibrium [SI state] on a road at height ``w`` [m]: ``A x + L w = 0``
-        (``= e·w``, solved for this ``w``)."""
+    @cached_property
+    def road_equilibrium_matrix(self) -> np.ndarray:
+        """``E = −A⁻¹L`` (nx × nw): the state at rest with wheel ``i`` on a road raised by
+        1 m, so that the static equilibrium under the wheel heights ``w`` is ``x = E w``."""
         lin = self.linear
-        return np.linalg.solve(lin.A, -lin.L[:, 0] * float(w))
+        e = np.linalg.solve(lin.A, -lin.L)
+        e.flags.writeable = False
+        return e
+
+    def equilibrium(self, w) -> np.ndarray:
+        """Static equilibrium [SI state] on the road heights ``w`` [m] under the wheels (a
+        number, or one per road input): ``A x + L w = 0``, solved for this ``w``."""
+        lin = self.linear
+        if self.nw == 1:
+            return np.linalg.solve(lin.A, -lin.L[:, 0] * float(np.asarray(w).reshape(-1)[0]))
+        return np.linalg.solve(lin.A, -lin.L @ np.asarray(w, dtype=float).reshape(self.nw))
 
     @property
     def output_labels(self) -> list:
         """Output names with units, e.g. ``'body_acc [m/s^2]'``."""
-        return [f"{n} [{OUTPUT_UNITS[n]}]" for n in self.output_names]
+        return [f"{n} [{output_unit(n)}]" for n in self.output_names]
 
     def with_params(self, **changes) -> "Vehicle":
         """A copy with some parameters replaced (validated), e.g. ``with_params(bs=1500)``."""
@@ -281,4 +348,17 @@ OUTPUT_UNITS = {
     "tire_load": "N",
     "damper_velocity": "m/s",
     "seat_velocity": "m/s",
+    "pitch_acc": "rad/s^2",
+    "roll_acc": "rad/s^2",
+    "comfort_acc": "m/s^2",
 }
+
+
+def output_unit(name: str) -> str:
+    """The unit of an output, per-corner ones (``tire_deflection_front``) included."""
+    if name in OUTPUT_UNITS:
+        return OUTPUT_UNITS[name]
+    family = name.rsplit("_", 1)[0]
+    if family in OUTPUT_UNITS:
+        return OUTPUT_UNITS[family]
+    raise KeyError(f"no unit for the output {name!r}")

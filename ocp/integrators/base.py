@@ -32,7 +32,8 @@ class Integrator(ABC):
     def step_function(self, vehicle, dt: float) -> ca.Function:
         """``plant_step(x, u, w0, w1) -> x_next`` for sample time ``dt`` [s]: one
         :meth:`ode_step` with ``u`` held and the road linear from ``w0`` to ``w1``."""
-        u, w0, w1 = ca.SX.sym("u", vehicle.nu), ca.SX.sym("w0"), ca.SX.sym("w1")
+        u = ca.SX.sym("u", vehicle.nu)
+        w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
         x, x_next = self.ode_step(lambda t, xx: vehicle.ode(xx, u, w0 + (w1 - w0) * t / dt),
                                   vehicle.nx, dt)
         return ca.Function("plant_step", [x, u, w0, w1], [x_next],

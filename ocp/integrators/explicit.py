@@ -30,9 +30,12 @@ class ExactZOH(Integrator):
     def step_function(self, vehicle, dt: float) -> ca.Function:
         phi, bd, l0, l1 = vehicle.linear.discretize(dt)
         x, u = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u", vehicle.nu)
-        w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
-        x_next = (ca.mtimes(ca.DM(phi), x) + ca.mtimes(ca.DM(bd), u)
-                  + ca.DM(l0) * w0 + ca.DM(l1) * w1)
+        w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
+        if vehicle.nw == 1:
+            road = ca.DM(l0) * w0 + ca.DM(l1) * w1
+        else:
+            road = ca.mtimes(ca.DM(l0), w0) + ca.mtimes(ca.DM(l1), w1)
+        x_next = ca.mtimes(ca.DM(phi), x) + ca.mtimes(ca.DM(bd), u) + road
         return ca.Function("plant_step", [x, u, w0, w1], [x_next],
                            ["x", "u", "w0", "w1"], ["x_next"])
 

@@ -111,7 +111,8 @@ def coupled_rhs(vehicle, actuators, dt: float) -> ca.Function:
     integrates (and :mod:`ocp.sim.reference` hands to scipy)."""
     nX = vehicle.nx + _continuous_states(actuators, dt)
     t, X = ca.SX.sym("t"), ca.SX.sym("X", nX)
-    p, w0, w1 = ca.SX.sym("p", vehicle.nu), ca.SX.sym("w0"), ca.SX.sym("w1")
+    p = ca.SX.sym("p", vehicle.nu)
+    w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
     f = ca.Function("coupled_rhs", [t, X, p, w0, w1],
                     [_coupled_rhs(vehicle, actuators, dt, p, w0, w1, dt)(t, X)],
                     ["t", "X", "p", "w0", "w1"], ["Xdot"])
@@ -131,7 +132,8 @@ def coupled_forces(vehicle, actuators, dt: float) -> ca.Function:
 def coupled_substep(vehicle, actuators, integrator, h: float, dt: float) -> ca.Function:
     """``substep(X, p, wa, wb) -> X_next``: one integrator step ``h`` [s] of
     :func:`coupled_rhs`, the road linear from ``wa`` to ``wb`` over the step."""
-    p, wa, wb = ca.SX.sym("p", vehicle.nu), ca.SX.sym("wa"), ca.SX.sym("wb")
+    p = ca.SX.sym("p", vehicle.nu)
+    wa, wb = ca.SX.sym("wa", vehicle.nw), ca.SX.sym("wb", vehicle.nw)
     rhs = _coupled_rhs(vehicle, actuators, dt, p, wa, wb, h)
     X, X_next = integrator.ode_step(rhs, vehicle.nx + _continuous_states(actuators, dt), h)
     # never inlined: a sample's substeps call one compiled step instead of repeating it
@@ -173,7 +175,7 @@ def _coupled_plant(vehicle, actuators, integrator, dt, substeps):
     sub = coupled_substep(vehicle, actuators, integrator, dt / substeps, dt)
     x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)
     a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
-    w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
+    w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
     p, a_held, u, command = actuation(x, a, ud)
     zc = ca.vertcat(*[a[sl] for act, sl in _slices(actuators, dt) if act.continuous])
     X = ca.vertcat(x, zc)
@@ -208,7 +210,7 @@ def plant_function(vehicle, actuators, integrator, dt: float, substeps: int = 1)
         step = integrator.step_function(vehicle, dt)
         x, ud = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u_demand", vehicle.nu)
         a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
-        w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
+        w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
         u, a_next, command = _held(vehicle, actuators, x, a, ud, dt)
         f = ca.Function("plant", [x, a, ud, w0, w1],
                         [step(x, u, w0, w1), a_next, vehicle.outputs(x, u, w0), u, command],
@@ -223,7 +225,8 @@ def closed_loop_step(vehicle, actuators, law, integrator, dt: float,
     """``closed_loop_step(x, c, a, w0, w1) -> (x_next, c_next, a_next, y, u, u_demand,
     command)``."""
     plant = plant_function(vehicle, actuators, integrator, dt, substeps)
-    x, w0, w1 = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w0"), ca.SX.sym("w1")
+    x = ca.SX.sym("x", vehicle.nx)
+    w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
     c = ca.SX.sym("c", law.function.size1_in(2))
     a = ca.SX.sym("a", plant.size1_in(1))
     ud, c_next = law.function(x, w0, c)
@@ -246,7 +249,7 @@ def command_controller(vehicle, actuators, law, dt: float) -> ca.Function:
     actuator is set to (``b* = clip(−u*·v/(v² + ε²), b_min, b_max)``), the voltage an MR
     damper is sent (its inverse model). ``c`` is the law's own state.
     """
-    x, w = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w")
+    x, w = ca.SX.sym("x", vehicle.nx), ca.SX.sym("w", vehicle.nw)
     c = ca.SX.sym("c", law.function.size1_in(2))
     a = ca.SX.sym("a", actuator_state0(actuators, dt).size)
     ud, c_next = law.function(x, w, c)
@@ -267,7 +270,7 @@ def command_plant(vehicle, actuators, integrator, dt: float, substeps: int = 1) 
     from ``w0`` to ``w1``; ``y`` and ``u`` (the forces) at the sample's start."""
     nx, na = vehicle.nx, actuator_state0(actuators, dt).size
     X, cmd = ca.SX.sym("X", nx + na), ca.SX.sym("command", vehicle.nu)
-    w0, w1 = ca.SX.sym("w0"), ca.SX.sym("w1")
+    w0, w1 = ca.SX.sym("w0", vehicle.nw), ca.SX.sym("w1", vehicle.nw)
     x, a = X[:nx], X[nx:]
     v = vehicle.damper_velocity(x)
     p, a_held = [], {}
@@ -326,7 +329,8 @@ def loop_step(step: ca.Function, metric_step: ca.Function | None):
     metrics accumulated inside it.
 
     ``closed_loop_sample(s, q) -> (s_next, r)`` with the carried state ``s = [x; c; a; m]``
-    (car, law, actuators, metric accumulator), the road ``q = [w_k, w_{k+1}]`` and the
+    (car, law, actuators, metric accumulator), the road ``q = [w_k; w_{k+1}]`` (one height
+    per wheel at the sample's start and end: rows ``k`` and ``k + 1`` of the road) and the
     sample's record ``r = [x_k; y_k; u_k; u*_k; command_k]``; ``metric_step(m, y, u)`` is
     :attr:`ocp.sim.metrics.MetricAccumulator.step` (``None``: no accumulator, ``m`` empty).
 
@@ -335,10 +339,11 @@ def loop_step(step: ca.Function, metric_step: ca.Function | None):
     (casadi.Function, LoopLayout)
     """
     sizes = [step.size1_in(i) for i in range(3)] + [metric_step.size1_in(0) if metric_step else 0]
-    s, q = ca.SX.sym("s", sum(sizes)), ca.SX.sym("q", 2)
+    nw = step.size1_in(3)
+    s, q = ca.SX.sym("s", sum(sizes)), ca.SX.sym("q", 2 * nw)
     cuts = np.cumsum([0] + sizes)
     x, c, a, m = (s[int(cuts[i]):int(cuts[i + 1])] for i in range(4))
-    x_next, c_next, a_next, y, u, ud, command = step(x, c, a, q[0], q[1])
+    x_next, c_next, a_next, y, u, ud, command = step(x, c, a, q[:nw], q[nw:])
     m_next = metric_step(m, y, u) if metric_step else ca.SX(0, 1)
     r = ca.vertcat(x, y, u, ud, command)
     f = ca.Function("closed_loop_sample", [s, q], [ca.vertcat(x_next, c_next, a_next, m_next), r],

@@ -85,7 +85,7 @@ def compiled_loop(vehicle, actuators, controller, integrator, dt: float, substep
     acc = metric_accumulator(vehicle, dt)
     step, layout = loop_step(closed_loop_step(vehicle, actuators, law, integrator, dt,
                                               substeps), acc.step if metrics else None)
-    build = build_loop(step, "closed_loop", 1, backend=backend, cache_dir=cache_dir,
+    build = build_loop(step, "closed_loop", vehicle.nw, backend=backend, cache_dir=cache_dir,
                        compiler=compiler, progress=progress)
     tail0 = np.concatenate([law.c0, actuator_state0(actuators, dt),
                             acc.state0 if metrics else np.zeros(0)])
@@ -96,7 +96,8 @@ def compiled_loop(vehicle, actuators, controller, integrator, dt: float, substep
 
 
 def run_loop(loop: CompiledLoop, x0: np.ndarray, w: np.ndarray) -> LoopRecord:
-    """One run from the car state ``x0`` over the road samples ``w`` (``n + 1``)."""
+    """One run from the car state ``x0`` over the road samples ``w`` (``n + 1`` rows, one
+    column per wheel)."""
     start = time.perf_counter()
     s0 = np.concatenate([x0, loop.tail0])
     r, sf = loop.build.loop.run(s0, w)
@@ -109,7 +110,7 @@ def run_loop(loop: CompiledLoop, x0: np.ndarray, w: np.ndarray) -> LoopRecord:
 
 
 def run_batch(loop: CompiledLoop, X0: np.ndarray, W: np.ndarray, workers=None):
-    """Runs ``b`` from the car states ``X0[b]`` over the roads ``W[b]`` (B, n + 1), split
+    """Runs ``b`` from the car states ``X0[b]`` over the roads ``W[b]`` (B, n + 1[, nw]), split
     over ``workers`` threads; returns ``(metrics, finals)``: a list of metric dicts and the
     final car states (B, nx). Memory: the inputs and O(B) numbers, whatever ``n``."""
     X0 = np.atleast_2d(np.asarray(X0, dtype=float))

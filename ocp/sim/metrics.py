@@ -5,7 +5,14 @@ All are computed over the whole run from samples every ``dt`` seconds, in SI uni
 
 * ``rms_<acc>`` / ``peak_<acc>`` — body (and seat) acceleration [m/s²];
 * ``rms_weighted_acc`` — ISO 2631-1 Wk-weighted RMS of the comfort acceleration
-  (the seat's on a seat model, else the body's) [m/s²];
+  (the seat's on a seat model, the comfort point's on a half or full car, else the
+  body's) [m/s²];
+* on a half or full car: ``rms_/peak_pitch_acc``, ``rms_/peak_roll_acc`` [rad/s²] and
+  their ISO 2631-1 We-weighted RMS ``rms_weighted_pitch_acc``, ``rms_weighted_roll_acc``
+  (the rotational weighting; ISO multiplies them by 0.4 and 0.63 m/rad for comfort);
+  ``rms_/peak_comfort_acc`` at the comfort point; per corner ``rms_tire_deflection_front``
+  …, and the corners' aggregate ``rms_tire_deflection`` (RMS over corners and time) and
+  ``peak_tire_deflection`` (largest), the same for travel and tyre load;
 * ``vdv`` — vibration dose value ``(∫ a_w⁴ dt)^¼`` of the same signal [m/s^1.75]
   (trapezoid rule);
 * ``rms_tire_deflection``, ``rms_suspension_travel`` (and peaks) [m];
@@ -38,7 +45,7 @@ import numpy as np
 from scipy.linalg import cdf2rdf
 
 from controllers.ride_cost import RideCost
-from models.comfort import wk_filter
+from models.comfort import we_filter, wk_filter
 from ocp.codegen.kernel import build_loop
 
 __all__ = ["BLOCK", "MetricAccumulator", "metric_accumulator", "compute_metrics",
@@ -69,7 +76,7 @@ class MetricAccumulator:
     state0: np.ndarray
     step: ca.Function
     dt: float
-    _layout: tuple  # (name, kind, slot): kind "rms", "peak", "wrms", "vdv", "energy"
+    _layout: tuple  # (name, kind, slot, members): kind rms, peak, wrms, vdv, energy
 
     @property
     def size(self) -> int:
@@ -80,13 +87,13 @@ class MetricAccumulator:
         m = np.asarray(m, dtype=float).reshape(-1)
         n = m[0]
         out = {}
-        for name, kind, slot in self._layout:
+        for name, kind, slot, members in self._layout:
             if kind == "peak":
                 out[name] = float(m[slot])
                 continue
             total = m[slot] + m[slot + 1]
             if kind in ("rms", "wrms"):
-                out[name] = float(np.sqrt(total / n))
+                out[name] = float(np.sqrt(total / (n * members)))
             elif kind == "vdv":  # ∫ a_w⁴ dt by the trapezoid rule: ends at half weight
                 ends = 0.5 * (m[slot + 2] + m[slot + 3]) if n > 1 else total
                 out[name] = float((self.dt * (total - ends)) ** 0.25)
@@ -139,25 +146,48 @@ class _Slots:
         return f
 
 
-def _wk_filter(slots: _Slots, a, dt: float):
-    """The Wk-weighted acceleration of this sample and the filter's update:
+def _weighted(slots: _Slots, a, dt: float, weighting):
+    """The ISO 2631-1 weighted acceleration of this sample and the filter's update:
     ``x̃_{k+1} = Ad x̃_k + Bd a_k``, ``a_w = Cd x̃_k + Dd a_k``, from rest
     (``x̃_0 = −Γ2 a_0``, :meth:`~models.comfort.WeightingFilter.rest_state`), in the real
     modal coordinates ``x̃ = V z`` of ``Ad`` (2×2 blocks: a quarter of the dense products)."""
-    wk = wk_filter()
-    ad, bd, cd, dd = wk.discretize(dt)
+    ad, bd, cd, dd = weighting.discretize(dt)
     lam, vec = np.linalg.eig(ad)
     blocks, V = cdf2rdf(lam, vec)
     Vi = np.linalg.inv(V)
     nf = ad.shape[0]
     state = slots.take(nf)
     start = len(slots.sym) - nf
-    rest = ca.DM(Vi @ wk.rest_state(1.0, dt)) * a
+    rest = ca.DM(Vi @ weighting.rest_state(1.0, dt)) * a
     z = slots.first * rest + slots.later * ca.vertcat(*state)
     update = ca.mtimes(ca.sparsify(ca.DM(blocks)), z) + ca.DM(Vi @ bd[:, 0]) * a
     for i, e in enumerate(ca.vertsplit(update)):
         slots.update[start + i] = e
     return ca.mtimes(ca.DM(cd @ V), z)[0] + float(dd[0, 0]) * a
+
+
+def _family(vehicle, sig: dict, base: str) -> list:
+    """``(suffix, signal)`` of an output family: ``base`` itself, or one per corner
+    (``base_front``, ``base_rear``…) on a vehicle with corners."""
+    if base in sig:
+        return [("", sig[base])]
+    return [(f"_{c}", sig[f"{base}_{c}"]) for c in vehicle.corner_names if f"{base}_{c}" in sig]
+
+
+def _rms_and_peak(slots: _Slots, name: str, members: list) -> list:
+    """RMS and peak of each member; over several members (corners) also their aggregate:
+    the RMS over corners and time, and the largest peak."""
+    layout = []
+    for suffix, x in members:
+        layout += [(f"rms_{name}{suffix}", "rms", slots.add_sum(x ** 2), 1),
+                   (f"peak_{name}{suffix}", "peak", slots.add_peak(x), 1)]
+    if len(members) > 1:
+        squares, peak = 0.0, 0.0
+        for _, x in members:
+            squares, peak = squares + x ** 2, ca.fmax(peak, ca.fabs(x))
+        layout += [(f"rms_{name}", "rms", slots.add_sum(squares), len(members)),
+                   (f"peak_{name}", "peak", slots.add_peak(peak), 1)]
+    return layout
 
 
 @lru_cache(maxsize=32)
@@ -167,34 +197,35 @@ def metric_accumulator(vehicle, dt: float) -> MetricAccumulator:
     y, u = ca.SX.sym("y", len(names)), ca.SX.sym("u", vehicle.nu)
     sig = {name: y[i] for i, name in enumerate(names)}
     slots, layout = _Slots(), []
-    for acc in ("seat_acc", "body_acc"):
+    for acc in ("seat_acc", "body_acc", "comfort_acc", "pitch_acc", "roll_acc"):
         if acc in sig:
-            layout += [(f"rms_{acc}", "rms", slots.add_sum(sig[acc] ** 2)),
-                       (f"peak_{acc}", "peak", slots.add_peak(sig[acc]))]
-    a_w = _wk_filter(slots, sig[vehicle.comfort_output], dt)
-    layout.append(("rms_weighted_acc", "wrms", slots.add_sum(a_w ** 2)))
+            layout += _rms_and_peak(slots, acc, [("", sig[acc])])
+    a_w = _weighted(slots, sig[vehicle.comfort_output], dt, wk_filter())
+    layout.append(("rms_weighted_acc", "wrms", slots.add_sum(a_w ** 2), 1))
     power4 = a_w ** 4
     vdv = slots.add_sum(power4)
     first_end, last_end = slots.take(2)  # a_w⁴ of the first and of the latest sample
     slots.update[vdv + 2] = slots.first * power4 + slots.later * first_end
     slots.update[vdv + 3] = power4
-    layout.append(("vdv", "vdv", vdv))
+    layout.append(("vdv", "vdv", vdv, 1))
+    for rot in ("pitch_acc", "roll_acc"):  # rotational: We (rad/s²)
+        if rot in sig:
+            r_w = _weighted(slots, sig[rot], dt, we_filter())
+            layout.append((f"rms_weighted_{rot}", "wrms", slots.add_sum(r_w ** 2), 1))
     for name in ("tire_deflection", "suspension_travel", "seat_travel"):
-        if name in sig:
-            layout += [(f"rms_{name}", "rms", slots.add_sum(sig[name] ** 2)),
-                       (f"peak_{name}", "peak", slots.add_peak(sig[name]))]
-    load = sig["tire_load"] / vehicle.static_tire_load
-    layout += [("rms_dynamic_tire_load_ratio", "rms", slots.add_sum(load ** 2)),
-               ("peak_dynamic_tire_load_ratio", "peak", slots.add_peak(load))]
-    velocities = [sig["damper_velocity"]] + ([sig["seat_velocity"]] if "seat_velocity" in sig
-                                             else [])
+        layout += _rms_and_peak(slots, name, _family(vehicle, sig, name))
+    loads = [(suffix, x / static) for (suffix, x), static in
+             zip(_family(vehicle, sig, "tire_load"), vehicle.static_tire_loads)]
+    layout += _rms_and_peak(slots, "dynamic_tire_load_ratio", loads)
+    velocities = [v for _, v in _family(vehicle, sig, "damper_velocity")] + (
+        [sig["seat_velocity"]] if "seat_velocity" in sig else [])
     power = 0.0
     for i, (name, b, v) in enumerate(zip(vehicle.force_names, vehicle.passive_damping,
                                          velocities)):
-        layout.append((f"rms_{name}", "rms", slots.add_sum(u[i] ** 2)))
+        layout.append((f"rms_{name}", "rms", slots.add_sum(u[i] ** 2), 1))
         power = power + b * v * v - u[i] * v
-    layout.append(("damper_energy", "energy", slots.add_sum(power)))
-    return MetricAccumulator(names=tuple(n for n, _, _ in layout),
+    layout.append(("damper_energy", "energy", slots.add_sum(power), 1))
+    return MetricAccumulator(names=tuple(n for n, *_ in layout),
                              state0=np.array(slots.init, dtype=float),
                              step=slots.function(y, u), dt=dt, _layout=tuple(layout))
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.vehicles.base import OUTPUT_UNITS
+from models.vehicles.base import output_unit
 from ocp.sim.metrics import compute_metrics
 
 __all__ = ["SimulationResult"]
@@ -39,6 +39,8 @@ class SimulationResult:
     comfort_output : str
         The output that is the ride-comfort acceleration (the vehicle's
         ``comfort_output``: the seat's on a seat model, else the body's).
+    road_names : tuple of str
+        The road inputs (one per wheel); ``road`` is (N, nw) when there are several.
     """
 
     t: np.ndarray
@@ -54,6 +56,7 @@ class SimulationResult:
     metrics: dict
     info: dict = field(default_factory=dict)
     comfort_output: str = "body_acc"
+    road_names: tuple = ("road",)
 
     @classmethod
     def of_run(cls, vehicle, actuators, *, t, x, road, y, u, u_demand, commands, dt: float,
@@ -67,7 +70,9 @@ class SimulationResult:
                    state_names=vehicle.state_names, force_names=vehicle.force_names,
                    metrics=metrics if metrics is not None else
                    compute_metrics(vehicle, outputs, u, dt), info=info,
-                   comfort_output=vehicle.comfort_output)
+                   comfort_output=vehicle.comfort_output,
+                   road_names=("road",) if vehicle.nw == 1 else
+                   tuple(n.split(" ")[0] for n in vehicle.road_input_names))
 
     @property
     def comfort_acc(self) -> np.ndarray:
@@ -89,9 +94,11 @@ class SimulationResult:
 
     def columns(self) -> dict:
         """Every time series by column name with units (``t [s]``, states, outputs, forces)."""
-        cols = {"t [s]": self.t, "road [m]": self.road}
+        cols = {"t [s]": self.t}
+        road = self.road.reshape(self.t.size, -1)
+        cols.update({f"{name} [m]": road[:, i] for i, name in enumerate(self.road_names)})
         cols.update({name: self.x[:, i] for i, name in enumerate(self.state_names)})
-        cols.update({f"{k} [{OUTPUT_UNITS[k]}]": v for k, v in self.outputs.items()})
+        cols.update({f"{k} [{output_unit(k)}]": v for k, v in self.outputs.items()})
         for i, name in enumerate(self.force_names):
             cols[f"{name} [N]"] = self.u[:, i]
             cols[f"{name}_demand [N]"] = self.u_demand[:, i]

@@ -45,13 +45,13 @@ def sampled_spectral_radius(integrator, vehicle, actuators, dt: float) -> float:
     """Largest spectral radius of the sampled closed loop over the damping extremes."""
     step = integrator.step_function(vehicle, dt)
     x, u = ca.SX.sym("x", vehicle.nx), ca.SX.sym("u", vehicle.nu)
-    w = ca.SX.sym("w")
+    w = ca.SX.sym("w", vehicle.nw)
     xn = step(x, u, w, w)
     jac = ca.Function("step_jacobians", [x, u, w],
                       [ca.jacobian(xn, x), ca.jacobian(xn, u),
                        ca.jacobian(vehicle.damper_velocity(x), x)])
     fx, fu, jv = (np.array(m, dtype=float)
-                  for m in jac(np.zeros(vehicle.nx), np.zeros(vehicle.nu), 0.0))
+                  for m in jac(np.zeros(vehicle.nx), np.zeros(vehicle.nu), np.zeros(vehicle.nw)))
     radius = 0.0
     for b in itertools.product(*[(a.b_min, a.b_max) for a in actuators]):
         m = fx - fu @ np.diag(b) @ jv
@@ -93,7 +93,8 @@ def coupled_spectral_radius(integrator, vehicle, actuators, h: float, dt: float)
     operating points (see the module docstring)."""
     sub = coupled_substep(vehicle, actuators, integrator, h, dt)
     X, p = ca.SX.sym("X", sub.size1_in(0)), ca.SX.sym("p", sub.size1_in(1))
-    jac = ca.Function("substep_jacobian", [X, p], [ca.jacobian(sub(X, p, 0.0, 0.0), X)])
+    w0 = ca.DM.zeros(vehicle.nw)
+    jac = ca.Function("substep_jacobian", [X, p], [ca.jacobian(sub(X, p, w0, w0), X)])
     return max(float(np.max(np.abs(np.linalg.eigvals(np.array(jac(X0, p0), dtype=float)))))
                for X0, p0 in _operating_points(vehicle, actuators, STIFFNESS_VELOCITIES))
 
@@ -107,7 +108,7 @@ def coupled_sampled_radius(integrator, vehicle, actuators, dt: float, substeps: 
     X, p = ca.SX.sym("X", sub.size1_in(0)), ca.SX.sym("p", sub.size1_in(1))
     Y = X
     for _ in range(substeps):
-        Y = sub(Y, p, 0.0, 0.0)
+        Y = sub(Y, p, ca.DM.zeros(vehicle.nw), ca.DM.zeros(vehicle.nw))
     v = vehicle.damper_velocity(X[:vehicle.nx])
     jac = ca.Function("sample_jacobians", [X, p],
                       [ca.jacobian(Y, X), ca.jacobian(Y, p), ca.jacobian(v, X)])
