@@ -174,7 +174,7 @@ class OutputLQR(Controller):
         if self.weighting == "Wk":
             aug = wk_augmented(lin.A, lin.B, (lin.L,), Cz, Dz, Ez)
             A, B, Cz, Dz = aug.transition, aug.force_input, aug.Cz, aug.Dz
-        W = self.cost.W
+        W = self.cost.weights(vehicle)
         Q, N = Cz.T @ W @ Cz, Cz.T @ W @ Dz
         R = Dz.T @ W @ Dz + self.cost.R(vehicle.nu)
         return A, B, lqr_gain(A, B, Q, R, N)[0]

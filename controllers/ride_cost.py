@@ -6,7 +6,12 @@ body's), ``x_u − x_r`` the tyre deflection, ``x_s − x_u`` the suspension tra
 
     ℓ = w_acc·a² + w_tire·(x_u − x_r)² + w_travel·(x_s − x_u)² + w_force·|u|²
 
-All three outputs are linear in the state, force and road: ``z = Cz x + Dz u + Ez w``.
+On a half or full car the acceleration is the comfort point's, the tyre deflections and
+travels are summed over the corners, and the body's pitch and roll accelerations join with
+``w_pitch·θ̈² + w_roll·φ̈²``: by default ISO 2631-1's comfort factors for rotation (0.4 and
+0.63 m/rad) squared, so a rad/s² weighs what ISO says it is worth in m/s².
+
+All these outputs are linear in the state, force and road: ``z = Cz x + Dz u + Ez w``.
 The acceleration depends on ``u`` (``D_a ≠ 0``), hence the cross term. Default weights
 follow Bryson's rule with reference values 1 m/s², 5 mm of tyre deflection (counted
 ×0.5), 5 cm of travel and 2 kN of force: our choice, not the thesis'.
@@ -39,32 +44,54 @@ class RideCost:
     w_acc : float
         [1/(m/s²)²]
     w_tire, w_travel : float
-        [1/m²]
+        [1/m²] (per corner).
     w_force : float
         [1/N²], > 0 so the force weight is positive definite.
+    w_pitch, w_roll : float
+        [1/(rad/s²)²], on a half / full car.
     """
 
     w_acc: float = 1.0
     w_tire: float = 2.0e4
     w_travel: float = 4.0e2
     w_force: float = 2.5e-7
+    w_pitch: float = 0.4 ** 2
+    w_roll: float = 0.63 ** 2
 
     def __post_init__(self):
-        for field in ("w_acc", "w_tire", "w_travel"):
+        for field in ("w_acc", "w_tire", "w_travel", "w_pitch", "w_roll"):
             object.__setattr__(self, field, check_nonnegative(field, getattr(self, field)))
         object.__setattr__(self, "w_force", check_positive("w_force", self.w_force))
 
+    def rows(self, vehicle) -> list:
+        """``(output name, weight)`` of each weighted output of ``vehicle``: the comfort
+        acceleration first, then pitch and roll (if the body has them), the tyre
+        deflections, the travels."""
+        names = set(vehicle.output_names)
+        out = [(vehicle.comfort_output, self.w_acc)]
+        out += [(n, w) for n, w in (("pitch_acc", self.w_pitch), ("roll_acc", self.w_roll))
+                if n in names]
+        for family, w in (("tire_deflection", self.w_tire), ("suspension_travel", self.w_travel)):
+            members = [family] if family in names else \
+                [f"{family}_{c}" for c in vehicle.corner_names]
+            out += [(n, w) for n in members]
+        return out
+
     def outputs(self, vehicle):
-        """``(Cz, Dz, Ez)``: rows acceleration, tyre deflection, travel, from the vehicle's
-        linear outputs (``z = Cz x + Dz u + Ez w``)."""
+        """``(Cz, Dz, Ez)``: the rows of :meth:`rows` from the vehicle's linear outputs
+        (``z = Cz x + Dz u + Ez w``)."""
         lin = vehicle.linear
         idx = {n: i for i, n in enumerate(vehicle.output_names)}
-        rows = [idx[vehicle.comfort_output], idx["tire_deflection"], idx["suspension_travel"]]
+        rows = [idx[n] for n, _ in self.rows(vehicle)]
         return lin.C[rows], lin.D[rows], lin.E[rows]
+
+    def weights(self, vehicle) -> np.ndarray:
+        """Output weights ``W = diag(...)`` of :meth:`rows`."""
+        return np.diag([w for _, w in self.rows(vehicle)])
 
     @property
     def W(self) -> np.ndarray:
-        """Output weights ``diag(w_acc, w_tire, w_travel)``."""
+        """Output weights ``diag(w_acc, w_tire, w_travel)`` of a one-corner vehicle."""
         return np.diag([self.w_acc, self.w_tire, self.w_travel])
 
     def R(self, nu: int) -> np.ndarray:
@@ -134,7 +161,8 @@ def wk_augmented(transition, force_input, road_inputs, Cz, Dz, Ez, dt=None) -> W
     roads = (np.vstack([first, filter_B @ ea]),) + tuple(
         np.vstack([r, np.zeros((nf, r.shape[1]))]) for r in rest)
     dw = wk.D[0, 0]
-    Cz_a = np.vstack([np.hstack([dw * ca_[0], wk.C[0]]), np.hstack([Cz[1:], np.zeros((2, nf))])])
+    Cz_a = np.vstack([np.hstack([dw * ca_[0], wk.C[0]]),
+                      np.hstack([Cz[1:], np.zeros((Cz.shape[0] - 1, nf))])])
     return WkAugmented(transition=T, force_input=F, road_inputs=roads, Cz=Cz_a,
                        Dz=np.vstack([dw * da, Dz[1:]]), Ez=np.vstack([dw * ea, Ez[1:]]),
                        filter_A=filter_A, filter_B=filter_B)

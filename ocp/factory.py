@@ -1,6 +1,7 @@
 """Named vehicles, roads and controllers, as the CLI and studies select them."""
 from __future__ import annotations
 
+from dataclasses import fields as dataclass_fields
 from dataclasses import replace
 
 from controllers.add import ADD, SHADD
@@ -11,12 +12,13 @@ from controllers.passive import Passive
 from controllers.skyhook import Groundhook, Hybrid, Skyhook
 from models.actuators import CAR_DAMPERS, MR_DAMPERS, car_damper, car_parameter_defaults
 from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
-from models.vehicles import QuarterCar, QuarterCarSeat
+from models.vehicles import FullCar, HalfCar, QuarterCar, QuarterCarSeat
 
 __all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "make_vehicle",
            "make_road", "make_controller", "parse_overrides"]
 
-VEHICLES = {"quarter-car": QuarterCar, "seat": QuarterCarSeat}
+VEHICLES = {"quarter-car": QuarterCar, "seat": QuarterCarSeat, "half-car": HalfCar,
+            "full-car": FullCar}
 #: the MR damper models by name (``semiactive damper --model``)
 DAMPERS = MR_DAMPERS
 ROADS = ("step", "sine", "bump", "iso8608")
@@ -55,25 +57,29 @@ def make_vehicle(name: str = "quarter-car", overrides: dict | None = None,
                  damper: str = "ideal"):
     """The vehicle ``name`` and its actuators, with parameters overridden by field name.
 
-    ``b_min`` / ``b_max`` override the suspension damper's actuator; every other name
-    must be a field of the vehicle's parameter dataclass. ``damper`` puts an MR damper
-    model, scaled into the car, in place of the ideal suspension actuator
-    (:func:`models.actuators.car_damper`), with the car parameters that go with it
-    (:func:`models.actuators.car_parameter_defaults`: ``bs = 0``) unless ``overrides``
-    sets them.
+    ``b_min`` / ``b_max`` override the suspension dampers' actuators (every corner's; not
+    a seat's); every other name must be a field of the vehicle's parameter dataclass.
+    ``damper`` puts an MR damper model, scaled into the car, in place of each ideal
+    suspension actuator (:func:`models.actuators.car_damper`), with the car parameters that
+    go with it (:func:`models.actuators.car_parameter_defaults`: the parallel ``bs`` = 0)
+    unless ``overrides`` sets them.
     """
     try:
         vehicle = VEHICLES[name]()
     except KeyError:
         raise ValueError(f"unknown vehicle {name!r}; choose from {', '.join(VEHICLES)}") from None
-    overrides = {**car_parameter_defaults(damper), **dict(overrides or {})}
+    fields = [f.name for f in dataclass_fields(vehicle.params)]
+    overrides = {**car_parameter_defaults(damper, fields), **dict(overrides or {})}
     actuator_changes = {k: overrides.pop(k) for k in ("b_min", "b_max") if k in overrides}
     if overrides:
         vehicle = vehicle.with_params(**overrides)
     actuators = list(vehicle.default_actuators())
-    if actuator_changes:
-        actuators[0] = replace(actuators[0], **actuator_changes)
-    actuators[0] = car_damper(damper, actuators[0])
+    for i, force in enumerate(vehicle.force_names):
+        if "seat" in force:  # the seat's damper stays the ideal one
+            continue
+        if actuator_changes:
+            actuators[i] = replace(actuators[i], **actuator_changes)
+        actuators[i] = car_damper(damper, actuators[i])
     return vehicle, tuple(actuators)
 
 
@@ -113,6 +119,9 @@ def make_controller(name: str, vehicle, actuators, *, horizon: int | None = None
     except KeyError:
         raise ValueError(f"unknown controller {name!r}; "
                          f"choose from {', '.join(CONTROLLERS)}") from None
+    if isinstance(controller, MPC) and vehicle.nw > 1:
+        raise ValueError(f"the MPC predicts one road input (the quarter car, the seat model); "
+                         f"{vehicle.name} has {vehicle.nw}")
     if horizon is None and not preview:
         return controller
     if not isinstance(controller, MPC):

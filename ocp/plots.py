@@ -26,11 +26,15 @@ def save(fig: Figure, path) -> None:
 
 
 def _series(result, key: str) -> np.ndarray:
+    """The panel's signal; on a vehicle with corners, the first corner's (front, front
+    left) for a per-corner quantity."""
     if key == "comfort":
         return result.comfort_acc
     if key == "force":
         return result.u[:, 0]
-    return result.outputs[key]
+    if key in result.outputs:
+        return result.outputs[key]
+    return next(v for k, v in result.outputs.items() if k.startswith(f"{key}_"))
 
 
 def _colours(n: int):

@@ -69,8 +69,12 @@ def car_damper(damper: str, nominal: SemiActiveActuator):
                             b_min=nominal.b_min, b_max=nominal.b_max)
 
 
-def car_parameter_defaults(damper: str) -> dict:
-    """Vehicle parameters that change with the suspension damper: ``bs = 0`` with an MR
-    damper (it is the whole damper), nothing with the ideal actuator."""
+def car_parameter_defaults(damper: str, fields=("bs",)) -> dict:
+    """Vehicle parameters that change with the suspension damper: the parallel passive
+    damping — ``bs``, or each corner's ``bs_front``, ``bs_rear`` among the vehicle's
+    parameter ``fields`` — is 0 with an MR damper (it is the whole damper); nothing changes
+    with the ideal actuator."""
     _check_name(damper)
-    return {} if damper == "ideal" else {"bs": 0.0}
+    if damper == "ideal":
+        return {}
+    return {f: 0.0 for f in fields if f == "bs" or f.startswith("bs_")}

@@ -361,14 +361,14 @@ class ISO8608Road(Road):
         return replace(self, track=1)
 
     def delayed_samples(self, dt: float, n: int, delay: float) -> np.ndarray:
-        """As :meth:`Road.delayed_samples`; the white-noise road exists only on its grid, so
-        it is generated from ``ceil(delay/dt)`` samples earlier and interpolated linearly
-        at ``k·dt − delay`` (the simulator's first-order hold of the road)."""
+        """As :meth:`Road.delayed_samples`; the white-noise road exists only on its grid
+        (and starts flat at ``t = 0``), so its samples are interpolated linearly at
+        ``k·dt − delay`` — the simulator's first-order hold of the road — and are 0 before
+        the start."""
         if self.generator == "harmonic" or delay == 0.0:
             return super().delayed_samples(dt, n, delay)
-        back = int(np.ceil(delay / dt - 1e-12))
-        grid = (np.arange(n + 1 + back) - back) * dt
-        w = np.interp(np.arange(n + 1) * dt - delay, grid, self.sample(grid))
+        t = np.arange(n + 1) * dt
+        w = np.interp(t - delay, t, self.samples(dt, n), left=0.0)
         w.flags.writeable = False
         return w
 

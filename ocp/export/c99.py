@@ -8,8 +8,8 @@
 * ``<p>.h`` / ``<p>.c`` — the API: sizes and units as macros, the parameters listed, the
   controller's own state in a struct the caller owns, static workspaces (no heap), libm
   only;
-* ``main.c`` — the closed loop over a road file (one height [m] per line, one line per
-  sample), printing CSV;
+* ``main.c`` — the closed loop over a road file (the heights [m] under the wheels, one
+  line per sample), printing CSV;
 * ``Makefile``, ``CMakeLists.txt``, ``README.md`` (the API, the sample time, the units, an
   ECU loop).
 
@@ -53,7 +53,8 @@ class ExportResult:
     dt : float
         Sample time [s].
     equilibrium : ndarray
-        ``e``: the car at rest on a road at height ``w`` is ``e·w`` (``<p>_plant_init``).
+        ``E`` (nx × nw): the car at rest on the road heights ``w`` is ``E w``
+        (``<p>_plant_init``).
     """
 
     directory: Path
@@ -136,7 +137,7 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
 
     nx, nu, ny = vehicle.nx, vehicle.nu, len(vehicle.output_names)
     na, nc = actuator_state0(actuators, dt).size, law.c0.size
-    e = vehicle.road_equilibrium
+    e = vehicle.road_equilibrium_matrix
     units = {
         "x": list(vehicle.state_names), "y": vehicle.output_labels,
         "command": [a.command_name for a in actuators],
@@ -145,7 +146,9 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
               + [line for i, a in enumerate(actuators) for line in _parameters(a, f"actuator[{i}]")]
               + _parameters(controller, controller.name))
     subs = dict(
-        P=prefix, PU=prefix.upper(), NX=nx, NA=na, NC=nc, NU=nu, NY=ny, DT=repr(float(dt)),
+        P=prefix, PU=prefix.upper(), NX=nx, NA=na, NC=nc, NU=nu, NY=ny, NW=vehicle.nw,
+        DT=repr(float(dt)),
+        ROADS=_comment(f"w[{i}] {n}" for i, n in enumerate(vehicle.road_input_names)),
         VEHICLE=vehicle.name, CONTROLLER=controller.label,
         ACTUATORS=", ".join(getattr(a, "label", "ideal semi-active actuator") for a in actuators),
         INTEGRATOR=f"{scheme.name}" + (f", {substeps} substeps" if substeps > 1 else ""),
@@ -156,7 +159,7 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         FORCES=_comment(f"u[{i}] {n} [N] (upward on the upper mass)"
                         for i, n in enumerate(vehicle.force_names)),
         PARAMETERS=_comment(params),
-        EQUILIBRIUM=", ".join(repr(float(v)) for v in e),
+        EQUILIBRIUM=", ".join(repr(float(v)) for v in e.ravel()),
         A0=", ".join(repr(float(v)) for v in actuator_state0(actuators, dt)) or "0.0",
         C0=", ".join(repr(float(v)) for v in law.c0) or "0.0",
         CTRL_ARG=ctrl.sz_arg(), CTRL_RES=ctrl.sz_res(), CTRL_IW=max(ctrl.sz_iw(), 1),
@@ -169,5 +172,6 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         (out / name).write_text(template.format(**subs))
     files = (f"{prefix}_model.c", f"{prefix}_model.h", *written)
     return ExportResult(directory=out.resolve(), files=files, prefix=prefix,
-                        sizes=dict(nx=nx, na=na, nc=nc, nu=nu, ny=ny), dt=float(dt),
+                        sizes=dict(nx=nx, na=na, nc=nc, nu=nu, ny=ny, nw=vehicle.nw),
+                        dt=float(dt),
                         equilibrium=np.array(e))

@@ -35,15 +35,16 @@ class ExportedLoop:
     _lib: ctypes.CDLL
 
     def run(self, w, X0=None) -> dict:
-        """The closed loop over the road samples ``w`` (``n + 1``): from the plant at rest
-        on ``w[0]`` (``<p>_plant_init``) or from ``X0 = [x; a]``. Returns ``x``, ``a``,
-        ``u_demand``, ``command``, ``u``, ``y`` per sample ((n, ·) arrays)."""
+        """The closed loop over the road samples ``w`` (``n + 1`` rows, one height per
+        wheel): from the plant at rest on ``w[0]`` (``<p>_plant_init``) or from
+        ``X0 = [x; a]``. Returns ``x``, ``a``, ``u_demand``, ``command``, ``u``, ``y`` per
+        sample ((n, ·) arrays)."""
         s, lib, p = self.sizes, self._lib, self.prefix
-        w = np.ascontiguousarray(w, dtype=float).reshape(-1)
-        n = w.size - 1
+        w = np.ascontiguousarray(w, dtype=float).reshape(-1, s["nw"])
+        n = w.shape[0] - 1
         X = np.empty(s["nx"] + s["na"])
         if X0 is None:
-            getattr(lib, f"{p}_plant_init")(_ptr(X), ctypes.c_double(w[0]))
+            getattr(lib, f"{p}_plant_init")(_ptr(X), _ptr(w[0]))
         else:
             X[:] = np.asarray(X0, dtype=float).reshape(-1)
         state = (ctypes.c_double * max(s["nc"], 1))()
@@ -56,9 +57,8 @@ class ExportedLoop:
         a_ptr = X[s["nx"]:].ctypes.data_as(_P) if s["na"] else _ptr(X)
         for k in range(n):
             out["x"][k], out["a"][k] = X[:s["nx"]], X[s["nx"]:]
-            if ctrl(state, _ptr(X), a_ptr, ctypes.c_double(w[k]), _ptr(ud), _ptr(cmd)) or \
-                    plant(_ptr(X), _ptr(cmd), ctypes.c_double(w[k]), ctypes.c_double(w[k + 1]),
-                          _ptr(y), _ptr(u)):
+            if ctrl(state, _ptr(X), a_ptr, _ptr(w[k]), _ptr(ud), _ptr(cmd)) or \
+                    plant(_ptr(X), _ptr(cmd), _ptr(w[k]), _ptr(w[k + 1]), _ptr(y), _ptr(u)):
                 raise RuntimeError(f"the exported step failed at sample {k}")
             out["u_demand"][k], out["command"][k], out["u"][k], out["y"][k] = ud, cmd, u, y
         return out
@@ -94,10 +94,9 @@ def load_export(export, *, cache_dir=None, compiler=None) -> ExportedLoop:
                 getattr(lib, f"{p}_{name}")
         except (OSError, AttributeError) as exc:
             return None, str(exc).splitlines()[0]
-        lib[f"{p}_controller_step"].argtypes = [ctypes.c_void_p, _P, _P, ctypes.c_double,
-                                                _P, _P]
-        lib[f"{p}_plant_step"].argtypes = [_P, _P, ctypes.c_double, ctypes.c_double, _P, _P]
-        lib[f"{p}_plant_init"].argtypes = [_P, ctypes.c_double]
+        lib[f"{p}_controller_step"].argtypes = [ctypes.c_void_p, _P, _P, _P, _P, _P]
+        lib[f"{p}_plant_step"].argtypes = [_P, _P, _P, _P, _P, _P]
+        lib[f"{p}_plant_init"].argtypes = [_P, _P]
         lib[f"{p}_controller_init"].argtypes = [ctypes.c_void_p]
         return lib, None
 

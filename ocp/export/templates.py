@@ -9,7 +9,9 @@ API_H = """\
  * Vehicle {VEHICLE}; actuators: {ACTUATORS}; controller: {CONTROLLER}.
  * Sample time {PU}_DT = {DT} s: call {P}_controller_step once per sample, and hold the
  * command it returns until the next. The plant step integrates one sample ({INTEGRATOR}).
- * Units are SI throughout; the road height w [m] is positive upward.
+ * Units are SI throughout; the road heights w[{PU}_NW] under the wheels [m] are positive
+ * upward:
+{ROADS}
  *
  * Car state x[{PU}_NX]:
 {STATES}
@@ -37,6 +39,7 @@ API_H = """\
 #define {PU}_NC {NC}
 #define {PU}_NU {NU}
 #define {PU}_NY {NY}
+#define {PU}_NW {NW}
 #define {PU}_DT {DT}
 
 /* The controller's own state (filters, last command): the caller owns it. */
@@ -47,19 +50,20 @@ typedef struct {{
 /* Start the controller (its state at rest). */
 void {P}_controller_init({P}_controller *state);
 
-/* One sample: from the car state x, the actuator states a and the road height w, the
+/* One sample: from the car state x, the actuator states a and the road heights w, the
  * demanded forces u_demand [N] and the actuators' commands. Returns 0 on success. */
 int {P}_controller_step({P}_controller *restrict state, const double *restrict x,
-                        const double *restrict a, double w, double *restrict u_demand,
-                        double *restrict command);
+                        const double *restrict a, const double *restrict w,
+                        double *restrict u_demand, double *restrict command);
 
-/* The plant at rest on a road at height w0: X = [x; a] ({PU}_NXP numbers). */
-void {P}_plant_init(double *restrict X, double w0);
+/* The plant at rest on the road heights w0: X = [x; a] ({PU}_NXP numbers). */
+void {P}_plant_init(double *restrict X, const double *restrict w0);
 
-/* One sample of the plant: X advances from the road height w0 to w1 with command held;
+/* One sample of the plant: X advances from the road heights w0 to w1 with command held;
  * y and u are the outputs and forces at the sample's start. Returns 0 on success. */
-int {P}_plant_step(double *restrict X, const double *restrict command, double w0,
-                   double w1, double *restrict y, double *restrict u);
+int {P}_plant_step(double *restrict X, const double *restrict command,
+                   const double *restrict w0, const double *restrict w1,
+                   double *restrict y, double *restrict u);
 
 #endif
 """
@@ -69,8 +73,9 @@ API_C = """\
 #include "{P}.h"
 #include "{P}_model.h"
 
-/* the car at rest on a road raised by 1 m, the actuators and the law at rest */
-static const double {P}_equilibrium[{PU}_NX] = {{{EQUILIBRIUM}}};
+/* the car at rest with each wheel on a road raised by 1 m (row-major, NX x NW), the
+ * actuators and the law at rest */
+static const double {P}_equilibrium[{PU}_NX * {PU}_NW] = {{{EQUILIBRIUM}}};
 static const double {P}_a0[{PU}_NA > 0 ? {PU}_NA : 1] = {{{A0}}};
 static const double {P}_c0[{PU}_NC > 0 ? {PU}_NC : 1] = {{{C0}}};
 
@@ -90,13 +95,13 @@ void {P}_controller_init({P}_controller *state) {{
 }}
 
 int {P}_controller_step({P}_controller *restrict state, const double *restrict x,
-                        const double *restrict a, double w, double *restrict u_demand,
-                        double *restrict command) {{
+                        const double *restrict a, const double *restrict w,
+                        double *restrict u_demand, double *restrict command) {{
   double c_next[{PU}_NC > 0 ? {PU}_NC : 1];
   int i, status;
   {P}_ctrl_arg[0] = x;
   {P}_ctrl_arg[1] = a;
-  {P}_ctrl_arg[2] = &w;
+  {P}_ctrl_arg[2] = w;
   {P}_ctrl_arg[3] = state->c;
   {P}_ctrl_res[0] = u_demand;
   {P}_ctrl_res[1] = command;
@@ -106,20 +111,24 @@ int {P}_controller_step({P}_controller *restrict state, const double *restrict x
   return status;
 }}
 
-void {P}_plant_init(double *restrict X, double w0) {{
-  int i;
-  for (i = 0; i < {PU}_NX; ++i) X[i] = {P}_equilibrium[i] * w0;
+void {P}_plant_init(double *restrict X, const double *restrict w0) {{
+  int i, j;
+  for (i = 0; i < {PU}_NX; ++i) {{
+    X[i] = 0.0;
+    for (j = 0; j < {PU}_NW; ++j) X[i] += {P}_equilibrium[i * {PU}_NW + j] * w0[j];
+  }}
   for (i = 0; i < {PU}_NA; ++i) X[{PU}_NX + i] = {P}_a0[i];
 }}
 
-int {P}_plant_step(double *restrict X, const double *restrict command, double w0,
-                   double w1, double *restrict y, double *restrict u) {{
+int {P}_plant_step(double *restrict X, const double *restrict command,
+                   const double *restrict w0, const double *restrict w1,
+                   double *restrict y, double *restrict u) {{
   double X_next[{PU}_NXP];
   int i, status;
   {P}_plant_arg[0] = X;
   {P}_plant_arg[1] = command;
-  {P}_plant_arg[2] = &w0;
-  {P}_plant_arg[3] = &w1;
+  {P}_plant_arg[2] = w0;
+  {P}_plant_arg[3] = w1;
   {P}_plant_res[0] = X_next;
   {P}_plant_res[1] = y;
   {P}_plant_res[2] = u;
@@ -134,28 +143,37 @@ MAIN_C = """\
  *
  *   {P}_run ROAD.txt > run.csv
  *
- * ROAD.txt: one road height [m] per line, one line per sample of {PU}_DT s. The run starts
- * at rest on the first height and prints, per sample: t [s], the car state, the forces
- * [N], the commands and the outputs (SI, 17 significant digits).
+ * ROAD.txt: per line the {PU}_NW road heights under the wheels [m] (in the order of {P}.h),
+ * one line per sample of {PU}_DT s. The run starts at rest on the first line and prints,
+ * per sample: t [s], the car state, the forces [N], the commands and the outputs (SI, 17
+ * significant digits).
  */
 #include <stdio.h>
 #include <stdlib.h>
 #include "{P}.h"
 
+/* the next {PU}_NW heights of the road file: 0, or 1 at its end */
+static int read_heights(FILE *road, double *w) {{
+  int i;
+  for (i = 0; i < {PU}_NW; ++i)
+    if (fscanf(road, "%lf", &w[i]) != 1) return 1;
+  return 0;
+}}
+
 int main(int argc, char **argv) {{
   static double X[{PU}_NXP];
   {P}_controller controller;
-  double w0, w1, u_demand[{PU}_NU], command[{PU}_NU], y[{PU}_NY], u[{PU}_NU];
-  double x[{PU}_NX];
+  double w0[{PU}_NW], w1[{PU}_NW], u_demand[{PU}_NU], command[{PU}_NU], y[{PU}_NY];
+  double u[{PU}_NU], x[{PU}_NX];
   long k = 0;
   int i;
   FILE *road;
   if (argc != 2) {{
-    fprintf(stderr, "usage: %s ROAD.txt (one road height [m] per line)\\n", argv[0]);
+    fprintf(stderr, "usage: %s ROAD.txt (%d road heights [m] per line)\\n", argv[0], {PU}_NW);
     return 2;
   }}
   road = fopen(argv[1], "r");
-  if (road == NULL || fscanf(road, "%lf", &w0) != 1) {{
+  if (road == NULL || read_heights(road, w0) != 0) {{
     fprintf(stderr, "%s: cannot read a road height from %s\\n", argv[0], argv[1]);
     return 2;
   }}
@@ -167,7 +185,7 @@ int main(int argc, char **argv) {{
   for (i = 0; i < {PU}_NU; ++i) printf(",command%d", i);
   for (i = 0; i < {PU}_NY; ++i) printf(",y%d", i);
   printf("\\n");
-  while (fscanf(road, "%lf", &w1) == 1) {{
+  while (read_heights(road, w1) == 0) {{
     for (i = 0; i < {PU}_NX; ++i) x[i] = X[i];
     if ({P}_controller_step(&controller, X, X + {PU}_NX, w0, u_demand, command) ||
         {P}_plant_step(X, command, w0, w1, y, u)) {{
@@ -180,7 +198,7 @@ int main(int argc, char **argv) {{
     for (i = 0; i < {PU}_NU; ++i) printf(",%.17g", command[i]);
     for (i = 0; i < {PU}_NY; ++i) printf(",%.17g", y[i]);
     printf("\\n");
-    w0 = w1;
+    for (i = 0; i < {PU}_NW; ++i) w0[i] = w1[i];
     ++k;
   }}
   fclose(road);
@@ -242,7 +260,7 @@ positive upward. Every parameter is baked into `{P}_model.c` and listed in `{P}.
 {P}_controller ctrl;            /* the law's own state: yours to keep */
 {P}_controller_init(&ctrl);
 /* every {DT} s, from the measured car state x[{PU}_NX], the actuators' states a[{PU}_NA]
-   (an MR damper's internal states: an estimate) and the road height w [m]: */
+   (an MR damper's internal states: an estimate) and the road heights w[{PU}_NW] [m]: */
 {P}_controller_step(&ctrl, x, a, w, u_demand, command);
 /* send command[i] to actuator i and hold it until the next sample */
 ```
@@ -255,7 +273,7 @@ damper (from its inverse model). Both functions return 0 on success.
 
 ```c
 double X[{PU}_NXP];             /* [x; a] */
-{P}_plant_init(X, w0);          /* at rest on a road at height w0 */
+{P}_plant_init(X, w0);          /* at rest on the road heights w0[{PU}_NW] */
 {P}_plant_step(X, command, w0, w1, y, u);   /* one sample, the road from w0 to w1 */
 ```
 
@@ -266,6 +284,6 @@ outputs and forces at the sample's start (names and units in `{P}.h`).
 
 ```bash
 make
-./{P}_run road.txt > run.csv    # road.txt: one height [m] per line, one per sample
+./{P}_run road.txt > run.csv    # road.txt: {NW} height(s) [m] per line, one line per sample
 ```
 """

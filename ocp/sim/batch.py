@@ -79,9 +79,26 @@ class BatchResult:
         return [{"road": r, **self.metrics(b)} for b, r in enumerate(self.roads)]
 
 
+def _road_inputs(vehicle, roads, dt: float, n: int, workers: int) -> np.ndarray:
+    """The roads under every wheel: (B, n + 1) with one wheel, else (B, n + 1, nw) — the
+    tracks of each road (:meth:`~models.vehicles.Vehicle.road_tracks`) sampled together."""
+    if vehicle.nw == 1:
+        return sample_roads(roads, dt, n, workers)
+    tracks = [vehicle.road_tracks(road) for road in roads]
+    W = np.empty((len(roads), n + 1, vehicle.nw))
+    for j in range(vehicle.nw):
+        delays = {d for t in tracks for _, d in [t[j]]}
+        if len(delays) == 1 and delays == {0.0}:
+            W[:, :, j] = sample_roads([t[j][0] for t in tracks], dt, n, workers)
+        else:  # a delayed track: each road on its own shifted grid
+            for b, t in enumerate(tracks):
+                W[b, :, j] = t[j][0].delayed_samples(dt, n, t[j][1])
+    return W
+
+
 def _batch_memory(vehicle, chunk: int, n: int) -> int:
     """Bytes a chunk needs: its road samples, the chirp-z transform's work and the metrics."""
-    return chunk * (n + 1) * 8 * 2 + 8 * 8 * 2 * 16 * (n + 2048) + chunk * 8 * 64
+    return chunk * (n + 1) * 8 * (1 + vehicle.nw) + 8 * 8 * 2 * 16 * (n + 2048) + chunk * 8 * 64
 
 
 def simulate_batch(roads, vehicle=None, controller=None, *, duration: float = 10.0,
@@ -149,7 +166,7 @@ def simulate_batch(roads, vehicle=None, controller=None, *, duration: float = 10
     for i in range(0, len(roads), chunk):
         part = roads[i:i + chunk]
         t0 = time.perf_counter()
-        W = sample_roads(part, dt, n, workers)
+        W = _road_inputs(vehicle, part, dt, n, workers)
         X0 = np.array([vehicle.equilibrium(w0) for w0 in W[:, 0]])
         t1 = time.perf_counter()
         metrics, x_final = run_batch(loop, X0, W, workers)

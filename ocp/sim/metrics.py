@@ -276,7 +276,8 @@ def ride_cost_of(result, cost: RideCost | None, vehicle) -> float:
     """``Σ_k ℓ(z_k, u_k)·dt`` of a run (a :class:`~ocp.sim.result.SimulationResult`).
 
     ``ℓ = w_acc·a² + w_tire·(x_u − x_r)² + w_travel·(x_s − x_u)² + w_force·|u|²`` with
-    ``a`` the vehicle's comfort acceleration, from the run's outputs and applied forces.
+    ``a`` the vehicle's comfort acceleration (the rows of :meth:`RideCost.rows`: per corner
+    and with pitch and roll on a half or full car), from the run's outputs and forces.
     """
     cost = cost if cost is not None else RideCost()
     if not isinstance(cost, RideCost):
@@ -285,8 +286,9 @@ def ride_cost_of(result, cost: RideCost | None, vehicle) -> float:
     if (name is not None and name != vehicle.name) or result.u.shape[1] != vehicle.nu:
         raise ValueError(f"the result is of {name or 'another vehicle'}, not {vehicle.name}")
     o = result.outputs
-    stage = (cost.w_acc * o[vehicle.comfort_output] ** 2
-             + cost.w_tire * o["tire_deflection"] ** 2
-             + cost.w_travel * o["suspension_travel"] ** 2
-             + cost.w_force * np.sum(result.u ** 2, axis=1))
+    (first, w_first), *rest = cost.rows(vehicle)  # the comfort acceleration, tyres, travels
+    stage = w_first * o[first] ** 2
+    for name, weight in rest:
+        stage = stage + weight * o[name] ** 2
+    stage = stage + cost.w_force * np.sum(result.u ** 2, axis=1)
     return float(np.sum(stage) * result.info["dt"])

@@ -115,7 +115,7 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
         if x0.shape != (vehicle.nx,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be {vehicle.nx} finite numbers")
     check_run_memory(vehicle, actuators, controller, n, dt, mode)
-    w = road.samples(dt, n)
+    w = vehicle.road_samples(road, dt, n)
     x0 = vehicle.equilibrium(w[0]) if x0 is None else x0
     run = _run_horizon if mode == "horizon" else _run_stepping
     x, y, u, ud, cmd, metrics, fallbacks, (backend_used, hit, build_seconds, note), \
