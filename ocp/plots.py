@@ -172,3 +172,69 @@ def plot_reproduction(rep, path=None, fig: Figure | None = None) -> Figure:
     if path is not None:
         save(fig, path)
     return fig
+
+
+def plot_pareto(points, path=None, fig: Figure | None = None, bound=None) -> Figure:
+    """The comfort / road-holding trade-off of a sweep, one panel per road condition.
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        :func:`ocp.studies.pareto.pareto_points`: one point per configuration (seed
+        means), ``pareto`` marking the non-dominated ones.
+    path : path, optional
+        Where to save the figure.
+    fig : Figure, optional
+    bound : pandas.DataFrame, optional
+        :func:`ocp.studies.pareto.bound_points`, drawn as black stars.
+
+    Each controller has a colour; the front of each panel is the black line through its
+    non-dominated points (RMS tyre deflection [mm] across, RMS comfort acceleration
+    [m/s²] up; both better towards the origin).
+    """
+    from ocp.studies.pareto import COMFORT, CONDITION, ROAD_HOLDING
+
+    conditions = list(points.groupby(list(CONDITION), sort=True).groups)
+    speeds = sorted({v for _, v in conditions})
+    classes = sorted({c for c, _ in conditions})
+    fig = fig or Figure(figsize=(3.6 * len(classes) + 1.5, 3.2 * len(speeds)),
+                        layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(speeds), len(classes), squeeze=False))
+    names = list(dict.fromkeys(points["controller"]))
+    colour = dict(zip(names, _colours(len(names))))
+    for (road_class, speed) in conditions:
+        ax = axes[speeds.index(speed), classes.index(road_class)]
+        here = points[(points["road_class"] == road_class) & (points["speed"] == speed)]
+        for name in names:
+            rows = here[here["controller"] == name]
+            ax.scatter(rows[ROAD_HOLDING] * 1e3, rows[COMFORT], s=18, color=colour[name],
+                       label=name, zorder=2)
+        front = here[here["pareto"]].sort_values(ROAD_HOLDING)
+        ax.plot(front[ROAD_HOLDING] * 1e3, front[COMFORT], color="k", lw=1.0, zorder=1,
+                label="front")
+        ax.scatter(front[ROAD_HOLDING] * 1e3, front[COMFORT], s=60, facecolors="none",
+                   edgecolors="k", lw=0.8, zorder=3)
+        if bound is not None:
+            b = bound[(bound["road_class"] == road_class) & (bound["speed"] == speed)]
+            if len(b):
+                seeds = int(b["seeds"].iloc[0])
+                ax.scatter(b[ROAD_HOLDING] * 1e3, b[COMFORT], marker="*", s=120, color="k",
+                           zorder=4, label=f"bound ({seeds} seed{'s' if seeds > 1 else ''})")
+                named = [c for c in b.columns
+                         if c not in (*CONDITION, COMFORT, ROAD_HOLDING, "seeds")]
+                for _, row in b.iterrows() if named else ():
+                    ax.annotate(", ".join(f"{c} = {row[c]:g}" for c in named),
+                                (row[ROAD_HOLDING] * 1e3, row[COMFORT]), fontsize=6,
+                                xytext=(4, -8), textcoords="offset points")
+        ax.set_title(f"ISO 8608 class {road_class}, {speed:g} m/s", fontsize=9)
+        ax.set_xlabel("RMS tyre deflection [mm]")
+        ax.set_ylabel("RMS comfort acceleration [m/s²]")
+        ax.grid(alpha=0.3)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize=8, frameon=False)
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+__all__ += ["plot_pareto"]

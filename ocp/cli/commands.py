@@ -3,16 +3,25 @@ naming what it is doing (the CLI names it if an internal failure interrupts it).
 from __future__ import annotations
 
 import json
+import sys
+import time
 
 from ocp.export.c99 import export_c
 from ocp.factory import DAMPERS, make_controller, make_road, make_vehicle, parse_overrides
 from ocp.optimize.bound import clairvoyant_bound
 from ocp.optimize.identify import identify_csv
-from ocp.plots import plot_comparison, plot_hysteresis, plot_reproduction, plot_result
+from ocp.plots import (plot_comparison, plot_hysteresis, plot_pareto, plot_reproduction,
+                       plot_result)
 from ocp.sim.damper import hysteresis_loop
 from ocp.sim.simulate import simulate
+from ocp.studies.backends import open_backend
 from ocp.studies.compare import compare, comparison_table
+from ocp.studies.pareto import (COMFORT, ROAD_HOLDING, bound_points, check_bound,
+                                pareto_points)
 from ocp.studies.reproduce import reproduce
+from ocp.studies.sweep import run_sweep
+from ocp.studies.sweep_plan import Sweep, parse_grid
+from ocp.studies.sweep_store import check_table_path
 from ocp.cli.parser import DEFAULT_COMPARE_PLOT, DEFAULT_VOLTAGES, ISO_OPTIONS
 
 __all__ = ["Step", "COMMANDS"]
@@ -210,10 +219,88 @@ def _codegen(args, step: Step) -> None:
     print(f"build it with: make -C {result.directory}")
 
 
+#: points printed by ``semiactive sweep`` (the rest are in --out and --json)
+SWEEP_ROWS = 40
+
+
+def _cell(value) -> str:
+    """A table cell: numbers short, a missing grid value (the field is not this
+    controller's) as ``-``."""
+    if value is None or value != value:  # None, NaN, pandas.NA
+        return "-"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _sweep_text(sweep, points, bound, args, seconds: float) -> None:
+    configs = len(points) // (len(sweep.road_classes) * len(sweep.speeds))
+    print(f"{sweep.runs:,} runs ({configs} configurations x {len(sweep.roads):,} roads) of "
+          f"{sweep.duration:g} s at dt = {sweep.dt:g} s, {sweep.vehicle} with the "
+          f"{sweep.damper} damper; {args.backend} backend, {seconds:.1f} s")
+    print(f"mean over {len(sweep.seeds)} seed(s); * on the comfort / road-holding front\n")
+    cols = ["road_class", "speed", "controller"] + [f for f, _ in sweep.grid]
+    head = cols + ["RMS tyre defl [mm]", "RMS comfort acc [m/s²]", ""]
+    rows = [[_cell(r[c]) for c in cols] + [f"{1e3 * r[ROAD_HOLDING]:.4f}", f"{r[COMFORT]:.4f}",
+                                           "*" if r["pareto"] else ""]
+            for r in points.to_dict("records")[:SWEEP_ROWS]]
+    for r in [] if bound is None else bound.to_dict("records"):
+        rows.append([_cell(r.get(c, "bound" if c == "controller" else None)) for c in cols]
+                    + [f"{1e3 * r[ROAD_HOLDING]:.4f}", f"{r[COMFORT]:.4f}", ""])
+    widths = [max(len(row[i]) for row in [head] + rows) for i in range(len(head))]
+    for row in [head] + rows:
+        print("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
+    if len(points) > SWEEP_ROWS:
+        print(f"... and {len(points) - SWEEP_ROWS} more points (--json, --out)")
+    for label, path in (("table", args.out), ("figure", args.plot)):
+        if path:
+            print(f"{label} written to {path}")
+
+
+def _sweep(args, step: Step) -> None:
+    if args.scheduler is not None and args.backend != "dask":
+        raise ValueError("--scheduler applies to --backend dask")
+    if args.bound_seeds is not None and not args.bound:
+        raise ValueError("--bound-seeds applies with --bound")
+    sweep = Sweep(vehicle=args.vehicle, controllers=tuple(args.controllers),
+                  road_classes=tuple(args.road_classes), speeds=tuple(args.speeds),
+                  seeds=args.seeds, grid=parse_grid(args.grid), duration=args.duration,
+                  dt=args.dt, damper=args.damper, task_runs=args.task_runs)
+    if args.bound:
+        check_bound(sweep, args.bound_seeds or 1)
+    if args.out:
+        check_table_path(args.out)
+    start = time.perf_counter()
+    with open_backend(args.backend, workers=args.workers, scheduler=args.scheduler) as runner:
+        try:
+            table = run_sweep(sweep, backend=runner, out=args.out, progress=not args.json,
+                              cache_dir=args.cache_dir)
+        except KeyboardInterrupt:
+            if args.out:
+                print(f"semiactive: the finished tasks are kept in {args.out}.parts; the "
+                      f"same command resumes the sweep", file=sys.stderr)
+            raise
+        step.now = "solving the clairvoyant bounds"
+        bound = (bound_points(sweep, seeds=args.bound_seeds or 1, backend=runner,
+                              cache_dir=args.cache_dir) if args.bound else None)
+    seconds = time.perf_counter() - start
+    step.now = "writing the results"
+    points = pareto_points(table)
+    if args.plot:
+        plot_pareto(points, args.plot, bound=bound)
+    if args.json:
+        records = lambda f: json.loads(f.to_json(orient="records", double_precision=15))  # noqa: E731
+        print(json.dumps({"sweep": sweep.to_dict(), "runs": len(table), "seconds": seconds,
+                          "backend": args.backend, "out": args.out, "plot": args.plot,
+                          "points": records(points),
+                          "bound": None if bound is None else records(bound)}, indent=2))
+        return
+    _sweep_text(sweep, points, bound, args, seconds)
+
+
 COMMANDS = {"simulate": (_simulate, "simulating"),
              "compare": (_compare, "simulating the controllers"),
              "bound": (_bound, "solving the clairvoyant bound"),
              "damper": (_damper, "computing the hysteresis loops"),
              "identify": (_identify, "identifying the damper parameters"),
              "reproduce": (_reproduce, "reproducing the thesis' tables"),
-             "codegen": (_codegen, "assembling the controller and the plant")}
+             "codegen": (_codegen, "assembling the controller and the plant"),
+             "sweep": (_sweep, "running the sweep")}

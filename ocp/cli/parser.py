@@ -6,6 +6,8 @@ import argparse
 from ocp.factory import CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES
 from ocp.integrators import IMPLICIT_METHODS, integrator_names
 from ocp.optimize.identify import MODELS as IDENTIFIABLE
+from ocp.sim.batch import DEFAULT_CHUNK
+from ocp.studies.backends import BACKENDS
 
 __all__ = ["build_parser", "DEFAULT_COMPARE_PLOT", "DEFAULT_VOLTAGES", "ISO_OPTIONS"]
 
@@ -132,4 +134,47 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--prefix", default="sa", help="prefix of the C identifiers and files")
     gen.add_argument("--json", action="store_true", help="print one JSON object")
     _debug_arg(gen)
+    _sweep_args(sub.add_parser("sweep", help="controllers x settings x ISO roads: a table of "
+                                             "every run and the comfort / road-holding front"))
     return parser
+
+
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    """``semiactive sweep``: the product, where it runs, what it writes."""
+    p.add_argument("--vehicle", default="quarter-car", choices=list(VEHICLES))
+    p.add_argument("--damper", default="ideal", choices=list(CAR_DAMPERS),
+                   help="suspension actuator (default ideal)")
+    p.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS),
+                   default=[c for c in CONTROLLERS if not c.startswith("mpc")],
+                   help="compiled laws (default: all but the MPC)")
+    p.add_argument("--road-classes", nargs="+", default=["C"], metavar="CLASS",
+                   help="ISO 8608 classes or ranges, e.g. A..E (default C)")
+    p.add_argument("--speeds", nargs="+", type=float, default=[20.0], metavar="M_S",
+                   help="vehicle speeds [m/s] (default 20)")
+    p.add_argument("--seeds", type=int, default=1, help="road seeds 0..N-1 (default 1)")
+    p.add_argument("--grid", action="append", default=[], metavar="FIELD=V1,V2,...",
+                   help="values of a vehicle parameter (bs, ms...), b_min/b_max, or a "
+                        "controller setting (c_sky, c_gnd, alpha, c_hyb, f_cross...); "
+                        "repeatable")
+    p.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
+    p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    p.add_argument("--out", metavar="FILE",
+                   help="the table (.parquet or .csv); finished tasks are kept in FILE.parts/ "
+                        "and the same command resumes an interrupted sweep")
+    p.add_argument("--backend", default="local", choices=list(BACKENDS),
+                   help="local: this process on all cores; dask: a local Dask cluster, or "
+                        "--scheduler's (default local)")
+    p.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler (with --backend dask)")
+    p.add_argument("--workers", type=int,
+                   help="threads (local) or worker processes of the local Dask cluster "
+                        "(default: every CPU)")
+    p.add_argument("--task-runs", type=int, default=DEFAULT_CHUNK,
+                   help=f"most runs per task (default {DEFAULT_CHUNK})")
+    p.add_argument("--plot", metavar="FILE", help="the Pareto front (png, pdf, svg)")
+    p.add_argument("--bound", action="store_true",
+                   help="add the clairvoyant bound per vehicle and road condition (IPOPT, "
+                        "~10-20 s a road of 10 s)")
+    p.add_argument("--bound-seeds", type=int, help="seeds the bound averages (default 1)")
+    p.add_argument("--cache-dir", help="compiled-code cache")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _debug_arg(p)

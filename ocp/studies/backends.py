@@ -109,9 +109,12 @@ class DaskBackend:
                 raise ValueError(f"workers must be a positive integer, got {workers!r}")
             self._scratch = tempfile.mkdtemp(prefix="semiactive-dask-")
             try:
+                # the scheduler's HTTP routes on a free local port (8787 may be taken), no
+                # dashboard
                 self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                            local_directory=self._scratch,
-                                            dashboard_address=None,
+                                            host="127.0.0.1", local_directory=self._scratch,
+                                            dashboard_address=":0",
+                                            scheduler_kwargs={"dashboard": False},
                                             silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
             except BaseException:

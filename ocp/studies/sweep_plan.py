@@ -36,7 +36,8 @@ from ocp.sim.checks import (check_command_input, check_road_resolution, checked_
                             choose_integration, time_grid)
 
 __all__ = ["Sweep", "Configuration", "SweepTask", "run_task", "warm_configuration",
-           "combine", "scenario_columns", "expand_classes", "ACTUATOR_FIELDS", "COMFORT"]
+           "combine", "scenario_columns", "expand_classes", "parse_grid", "ACTUATOR_FIELDS",
+           "COMFORT"]
 
 #: grid fields that set the suspension actuator's damping range [N·s/m]
 ACTUATOR_FIELDS = ("b_min", "b_max")
@@ -193,9 +194,10 @@ class Sweep:
                                  f"a setting of {owners[0]}")
             if name not in vehicle_kinds and not owners:
                 settable = sorted(set(vehicle_kinds).union(*controller_kinds.values()))
+                swept = (", ".join(self.controllers) if len(self.controllers) <= 3
+                         else f"any of the {len(self.controllers)} controllers")
                 raise ValueError(f"grid field {name!r} applies to neither the {self.vehicle} "
-                                 f"nor {', '.join(self.controllers)}; choose from "
-                                 f"{', '.join(settable)}")
+                                 f"nor {swept}; choose from {', '.join(settable)}")
             kind = vehicle_kinds.get(name) or controller_kinds[owners[0]][name]
             values = tuple(_coerce(name, kind, v) for v in _seq(values))
             if not values or len(set(values)) != len(values):
@@ -203,6 +205,12 @@ class Sweep:
                                  f"{list(values)}")
             out.append((name, values))
         return tuple(out)
+
+    @property
+    def vehicle_fields(self) -> tuple:
+        """The grid fields that set the vehicle or its actuator (the rest set controllers)."""
+        kinds = self._vehicle_kinds()
+        return tuple(f for f, _ in self.grid if f in kinds)
 
     @property
     def grid_kinds(self) -> dict:
@@ -272,6 +280,21 @@ class Sweep:
         out = dataclasses.asdict(self)
         out["grid"] = {f: list(vs) for f, vs in self.grid}
         return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+
+
+def parse_grid(items) -> dict:
+    """``["c_sky=1000,2000", "bs=1500"]`` -> ``{"c_sky": ["1000", "2000"], "bs": ["1500"]}``
+    (values typed and checked by :class:`Sweep`)."""
+    out = {}
+    for item in items or ():
+        name, sep, values = str(item).partition("=")
+        name = name.strip()
+        if not sep or not name or not values.strip():
+            raise ValueError(f"--grid expects FIELD=V1,V2,..., got {item!r}")
+        if name in out:
+            raise ValueError(f"grid field {name} is given twice")
+        out[name] = [v.strip() for v in values.split(",")]
+    return out
 
 
 def expand_classes(item: str) -> list:

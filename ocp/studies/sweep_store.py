@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["PartStore", "write_table", "read_table", "TABLE_FORMATS"]
+__all__ = ["PartStore", "write_table", "read_table", "check_table_path", "TABLE_FORMATS"]
 
 #: file name suffix -> format of the combined table
 TABLE_FORMATS = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
@@ -33,6 +33,16 @@ def _format(path: Path) -> str:
     except KeyError:
         raise ValueError(f"cannot write a table to {path.name}: use a name ending in "
                          f"{', '.join(TABLE_FORMATS)}") from None
+
+
+def check_table_path(path) -> Path:
+    """``path`` if a table can be written there (a known suffix, an existing folder), else
+    ``ValueError``."""
+    path = Path(path).expanduser()
+    _format(path)
+    if not path.parent.is_dir():
+        raise ValueError(f"cannot write {path}: {path.parent} is not a folder")
+    return path
 
 
 def write_table(table: pd.DataFrame, path) -> None:
@@ -53,7 +63,8 @@ def read_table(path) -> pd.DataFrame:
     path = Path(path)
     if _format(path) == "parquet":
         return pd.read_parquet(path)
-    return pd.read_csv(path, float_precision="round_trip")
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    return pd.read_csv(path, **exact)  # pandas 3 parses round-trip by default
 
 
 class PartStore:
@@ -81,8 +92,7 @@ class PartStore:
         ValueError
             The folder holds parts of another sweep, or cannot be created or written.
         """
-        if not self.out.parent.is_dir():
-            raise ValueError(f"cannot write {self.out}: {self.out.parent} is not a folder")
+        check_table_path(self.out)
         manifest = self.directory / _MANIFEST
         text = json.dumps(self.definition, indent=1, sort_keys=True)
         try:

@@ -1,0 +1,108 @@
+"""`semiactive sweep`: the table, the front, the figure, its refusals (exit 2), and a
+sweep interrupted by SIGINT and resumed by the same command."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from ocp.cli import main
+from ocp.studies.sweep import run_sweep
+from ocp.studies.sweep_store import read_table
+from tests.ocp.studies.test_sweep import small
+
+#: the command line of ``tests.ocp.studies.test_sweep.SMALL``
+SMALL_ARGS = ["sweep", "--controllers", "skyhook-continuous", "passive",
+              "--grid", "c_sky=1500,3000", "--road-classes", "A", "C", "--speeds", "15", "25",
+              "--seeds", "3", "--duration", "1", "--task-runs", "4"]
+
+
+def _run(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_sweep_writes_the_table_and_the_front(capsys, tmp_path):
+    out, plot = tmp_path / "r.csv", tmp_path / "front.png"
+    code, text, _ = _run(capsys, *SMALL_ARGS, "--out", str(out), "--plot", str(plot))
+    assert code == 0
+    assert text.startswith("36 runs (3 configurations x 12 roads) of 1 s")
+    assert text.count("*") >= 4  # one front or more per road condition
+    pd.testing.assert_frame_equal(read_table(out), run_sweep(small()), check_exact=True,
+                                  check_dtype=False)
+    assert plot.stat().st_size > 10_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["front.png", "r.csv"]
+
+
+def test_sweep_json_gives_the_points_and_the_bound(capsys):
+    code, text, _ = _run(capsys, *SMALL_ARGS, "--speeds", "20", "--seeds", "1",
+                         "--road-classes", "B", "--bound", "--json")  # the last value counts
+    assert code == 0
+    data = json.loads(text)
+    assert data["runs"] == 3 and data["sweep"]["grid"] == {"c_sky": [1500.0, 3000.0]}
+    assert [p["controller"] for p in data["points"]] == ["passive"] + ["skyhook-continuous"] * 2
+    assert data["points"][0]["c_sky"] is None and any(p["pareto"] for p in data["points"])
+    (bound,) = data["bound"]
+    assert bound["road_class"] == "B" and bound["seeds"] == 1
+    # the clairvoyant schedule beats passive in ride comfort on its road
+    assert bound["rms_comfort_acc"] < data["points"][0]["rms_comfort_acc"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--controllers", "mpc-preview"], "mpc-preview is a numeric controller"),
+    (["--grid", "c_gnd=1,2"], "grid field 'c_gnd' applies to neither"),
+    (["--grid", "c_sky"], "--grid expects FIELD=V1,V2"),
+    (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler applies to --backend dask"),
+    (["--out", "r.txt"], "use a name ending in .parquet"),
+    (["--out", "/no/such/folder/r.csv"], "is not a folder"),
+    (["--bound", "--damper", "spencer", "--controllers", "passive"], "ideal actuator"),
+    (["--bound-seeds", "2"], "--bound-seeds applies with --bound"),
+    (["--road-classes", "C..A"], "FIRST..LAST"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, message):
+    code, _, err = _run(capsys, "sweep", "--controllers", "skyhook-continuous",
+                        "--duration", "1", *argv)
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_parts_of_another_sweep_exit_2(capsys, tmp_path):
+    out = tmp_path / "r.parquet"
+    parts = tmp_path / "r.parquet.parts"
+    parts.mkdir()
+    (parts / "sweep.json").write_text(json.dumps({"version": 1, "sweep": {"seeds": [9]}}))
+    code, _, err = _run(capsys, *SMALL_ARGS, "--out", str(out))
+    assert code == 2 and "holds the parts of another sweep" in err
+
+
+def test_sigint_then_the_same_command_gives_the_undisturbed_table(tmp_path):
+    """A sweep of 180 tasks interrupted by SIGINT once its first parts are kept: exit 130
+    with the parts left; the same command again completes the table."""
+    args = [*SMALL_ARGS[:-4], "--seeds", "60", "--duration", "3", "--task-runs", "4"]
+    out = tmp_path / "r.parquet"
+    cmd = [sys.executable, "-m", "ocp.cli", *args, "--out", str(out), "--json"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    parts = tmp_path / "r.parquet.parts"
+    deadline = time.monotonic() + 120
+    while len(list(parts.glob("task-*.parquet"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "the same command resumes" in err and not out.exists()
+    kept = len(list(parts.glob("task-*.parquet")))
+    assert 2 <= kept < 180
+    again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    expected = run_sweep(small(seeds=60, duration=3.0))
+    pd.testing.assert_frame_equal(read_table(out), expected, check_exact=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.parquet"]
+
