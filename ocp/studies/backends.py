@@ -8,8 +8,8 @@ Both backends are context managers with the same small interface:
   core (``simulate_batch``'s threads: ctypes releases the GIL).
 * :class:`DaskBackend` submits them to Dask distributed: an in-process ``LocalCluster``
   of ``workers`` single-threaded worker processes by default (logs silenced, its scratch
-  space in a temporary folder removed on close), or the scheduler at an address, or a
-  given ``Client``. Each task runs on one thread. ``setup = (prepare, key)`` runs
+  space in a temporary folder removed on close, glibc's malloc left to its defaults), or
+  the scheduler at an address, or a given ``Client``. Each task runs on one thread. ``setup = (prepare, key)`` runs
   ``prepare(key(item))`` once per distinct key as a task of its own, and the items of that
   key wait for it: the sweep compiles each configuration's loop once (into the disk cache
   the workers of a machine share) before its tasks load it, once per worker process. A
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import shutil
 import tempfile
 import warnings
@@ -31,6 +32,7 @@ __all__ = ["LocalBackend", "DaskBackend", "open_backend", "BACKENDS"]
 BACKENDS = ("local", "dask")
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT = 10.0
+_TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
 
 
 class LocalBackend:
@@ -89,6 +91,7 @@ class DaskBackend:
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None,
                  client=None):
+        import dask
         from distributed import Client, LocalCluster
 
         if workers is not None and (scheduler or client):
@@ -108,14 +111,16 @@ class DaskBackend:
             if n < 1:
                 raise ValueError(f"workers must be a positive integer, got {workers!r}")
             self._scratch = tempfile.mkdtemp(prefix="semiactive-dask-")
+            self._environ = dict(os.environ)  # the nannies set theirs in ours to spawn
             try:
-                # the scheduler's HTTP routes on a free local port (8787 may be taken), no
-                # dashboard
-                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                            host="127.0.0.1", local_directory=self._scratch,
-                                            dashboard_address=":0",
-                                            scheduler_kwargs={"dashboard": False},
-                                            silence_logs=logging.ERROR)
+                # glibc's trim threshold fixed (Dask's default) makes every large numpy
+                # temporary a fresh mmap: a task of 256 runs took 35 % longer; the
+                # scheduler's HTTP routes on a free local port (8787 may be taken)
+                with dask.config.set({_TRIM: None}):
+                    self.cluster = LocalCluster(
+                        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        local_directory=self._scratch, dashboard_address=":0",
+                        scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
             except BaseException:
                 self.close()
@@ -149,14 +154,22 @@ class DaskBackend:
     def close(self) -> None:
         """Close the client and the local cluster this backend started; remove its
         scratch folder."""
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            if self._own and getattr(self, "client", None) is not None:
-                self.client.close()
-            if self.cluster is not None:
-                self.cluster.close()
+        quiet = logging.getLogger("distributed")
+        level = quiet.level
+        quiet.setLevel(logging.ERROR)  # the cluster's closing chatter (its own silence ends)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                if self._own and getattr(self, "client", None) is not None:
+                    self.client.close()
+                if self.cluster is not None:
+                    self.cluster.close()
+        finally:
+            quiet.setLevel(level)
         if self._scratch is not None:
             shutil.rmtree(self._scratch, ignore_errors=True)
+            os.environ.clear()
+            os.environ.update(self._environ)
 
     def __enter__(self):
         return self
