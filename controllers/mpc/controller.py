@@ -1,0 +1,153 @@
+"""The semi-active MPC as a :class:`~controllers.base.NumericController`.
+
+At :meth:`MPC.start` it builds the prediction model (the vehicle's exact discretisation,
+with the Wk filter's states if weighted), the blocked condensed QP
+(:mod:`controllers.mpc.prediction`) and its step backend; :meth:`MPC.step` hands each
+sample's state and road data to the backend and records the wall time of the whole step.
+
+**Backends.** The step is a callable ``backend(state, road) -> (u [N], solved)``, made at
+start by ``step_factory(problem, osqp_settings, refinements)``: by default
+:class:`~controllers.mpc.osqp_step.OSQPStep` (OSQP's Python interface, the reference);
+:func:`ocp.codegen.mpc.compiled_step_factory` makes the same step as compiled C (OSQP's
+code generation), which ``ocp.factory`` injects — controllers never import ``ocp``.
+
+**Fallback.** A sample whose QP OSQP did not solve uses the LQR of the same cost
+(``u = −K_f d``); :meth:`MPC.fallback_count` counts them. Whatever the MPC demands, the
+simulator passes it through the actuators, so the applied force is always dissipative.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from controllers.base import NumericController
+from controllers.mpc.grid import block_lengths
+from controllers.mpc.osqp_step import OSQPStep, osqp_settings
+from controllers.mpc.prediction import (PredictionModel, condensed_qp, problem_bytes, road_map,
+                                        terminal_weight)
+from controllers.mpc.settings import MPCSettings
+from controllers.ride_cost import wk_augmented
+from models._validation import check_memory
+
+__all__ = ["MPC"]
+
+
+class MPC(NumericController):
+    """Semi-active MPC stepped by the simulator (stepping mode).
+
+    Parameters
+    ----------
+    settings : MPCSettings, optional
+    step_factory : callable, optional
+        ``step_factory(problem, osqp_settings, refinements) -> backend`` (module
+        docstring); default :class:`~controllers.mpc.osqp_step.OSQPStep`.
+    """
+
+    def __init__(self, settings: MPCSettings | None = None, step_factory=None):
+        self.settings = settings or MPCSettings()
+        if not isinstance(self.settings, MPCSettings):
+            raise ValueError(f"settings must be an MPCSettings, got {self.settings!r}")
+        if step_factory is not None and not callable(step_factory):
+            raise ValueError(f"step_factory must be callable, got {step_factory!r}")
+        self.step_factory = step_factory or OSQPStep
+        self.name = "mpc-preview" if self.settings.preview else "mpc"
+        self.solve_times: list = []
+        self._fallbacks = 0
+        self.backend = None
+
+    @property
+    def label(self) -> str:
+        s = self.settings
+        grid = f"N = {s.horizon}" + (f", {s.blocks} blocks" if s.blocks < s.horizon else "")
+        extras = (", preview" if s.preview else "") + (", ISO road" if s.road_model else "") \
+            + (", Wk" if s.weighting == "Wk" else "")
+        return f"MPC ({grid}{extras})"
+
+    def prediction_model(self, vehicle, dt: float) -> PredictionModel:
+        """The sampled model, augmented with the Wk filter if the comfort is weighted."""
+        lin = vehicle.linear
+        if lin.L.shape[1] != 1:
+            raise ValueError(f"the MPC predicts one road input; {vehicle.name} has "
+                             f"{lin.L.shape[1]}")
+        phi, bd, l0, l1 = lin.discretize(dt)
+        Cz, Dz, Ez = self.settings.cost.outputs(vehicle)
+        e, Cv = np.array(vehicle.road_equilibrium), vehicle.damper_velocity_matrix()
+        self._wk = None
+        if self.settings.weighting == "Wk":
+            aug = wk_augmented(phi, bd, (l0, l1), Cz, Dz, Ez, dt)
+            nf = aug.filter_A.shape[0]
+            # the filter run on the delivered force's acceleration a_k = Ca x + Da u + Ea w
+            self._wk = (aug.filter_A, aug.filter_B, Cz[0], Dz[0], Ez[0, 0])
+            phi, bd, (l0, l1) = aug.transition, aug.force_input, aug.road_inputs
+            Cz, Dz, Ez = aug.Cz, aug.Dz, aug.Ez
+            e = np.concatenate([e, np.zeros(nf)])
+            Cv = np.hstack([Cv, np.zeros((vehicle.nu, nf))])
+        return PredictionModel(phi, bd, l0, l1, Cz, Dz, Ez, Cv, e)
+
+    def memory_bytes(self, vehicle, dt: float) -> int:
+        """Peak bytes :meth:`start` allocates (:func:`~controllers.mpc.prediction.problem_bytes`):
+        quadratic in the decision count ``blocks·nu``, linear in the horizon."""
+        s = self.settings
+        nw = s.horizon + 1 if s.preview else 1
+        nxa = self.prediction_model(vehicle, dt).nx
+        return problem_bytes(s.horizon, s.blocks * vehicle.nu, nxa, nw)
+
+    def start(self, vehicle, dt: float, actuators: tuple, road_samples: np.ndarray) -> None:
+        s, cost = self.settings, self.settings.cost
+        check_memory(f"{self.label}'s condensed QP", self.memory_bytes(vehicle, dt),
+                     "use fewer blocks or a shorter horizon")
+        model = self.prediction_model(vehicle, dt)
+        lengths = block_lengths(s.horizon, s.blocks)
+        decay = s.road_model.decay(dt) if s.road_model is not None else None
+        P, K = terminal_weight(model, cost.W, cost.R(vehicle.nu), decay)
+        mean = s.road_model.mean_prediction(dt, s.horizon) if decay is not None else None
+        problem = condensed_qp(model, cost.W, cost.R(vehicle.nu), lengths,
+                               road_map(s.horizon, s.preview, mean), P, K,
+                               [a.b_min for a in actuators], [a.b_max for a in actuators])
+        self.problem = problem
+        self.backend = self.step_factory(problem, osqp_settings(s.eps, s.max_iter),
+                                         s.refinements)
+        road = np.asarray(road_samples, dtype=float)
+        # the window w_k … w_{k+N} at every k: the road padded with its last sample
+        self._road = np.concatenate([road, np.full(s.horizon + 1, road[-1])]) if s.preview \
+            else None
+        self._xf = np.zeros(model.nx - vehicle.nx)  # Wk filter states (if any)
+        self._cv0 = model.cv[:, :vehicle.nx]
+        self._limits = (np.array([a.b_min for a in actuators]),
+                        np.array([a.b_max for a in actuators]))
+        self.solve_times, self._fallbacks = [], 0
+
+    def step(self, k: int, x: np.ndarray, w: float) -> np.ndarray:
+        start = time.perf_counter()
+        state = np.concatenate([x, self._xf]) if self._wk else x
+        road = self._road[k:k + self.settings.horizon + 1] if self._road is not None \
+            else np.array([w], dtype=float)
+        u, solved = self.backend(state, road)
+        if not solved:
+            self._fallbacks += 1
+        if self._wk:
+            self._run_filter(x, u, w)
+        self.solve_times.append(time.perf_counter() - start)
+        return u
+
+    def _run_filter(self, x, u, w) -> None:
+        """Advance the Wk filter with the acceleration of the force the actuator delivers."""
+        afd, bfd, ca_, da, ea = self._wk
+        v = self._cv0 @ x
+        a, b = -self._limits[0] * v, -self._limits[1] * v
+        delivered = np.clip(u, np.minimum(a, b), np.maximum(a, b))
+        acc = ca_ @ x + da @ delivered + ea * w
+        self._xf = afd @ self._xf + bfd[:, 0] * acc
+
+    def fallback_count(self) -> int:
+        return self._fallbacks
+
+    def run_info(self) -> dict:
+        """Per-sample step time [s] (median, p99, max) and QP solves of the last run."""
+        t = np.asarray(self.solve_times)
+        if t.size == 0:
+            return {}
+        return {"solve_time_median": float(np.median(t)),
+                "solve_time_p99": float(np.percentile(t, 99)), "solve_time_max": float(t.max()),
+                "qp_solves": int(getattr(self.backend, "solves", t.size))}
