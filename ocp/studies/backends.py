@@ -33,6 +33,8 @@ BACKENDS = ("local", "dask")
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT = 10.0
 _TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+#: what each local worker process runs first (it leaves Ctrl-C to the client)
+_WORKER_SETUP = "ocp.studies._dask_worker"
 
 
 class LocalBackend:
@@ -115,12 +117,15 @@ class DaskBackend:
             try:
                 # glibc's trim threshold fixed (Dask's default) makes every large numpy
                 # temporary a fresh mmap: a task of 256 runs took 35 % longer; the
-                # scheduler's HTTP routes on a free local port (8787 may be taken)
+                # scheduler's HTTP routes on a free local port (8787 may be taken); logs
+                # silenced (a task's failure reaches the client as its exception; an
+                # interrupted sweep's shutdown makes workers log transfers cut short)
                 with dask.config.set({_TRIM: None}):
                     self.cluster = LocalCluster(
                         n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                         local_directory=self._scratch, dashboard_address=":0",
-                        scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR)
+                        scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL,
+                        preload=[_WORKER_SETUP])
                 self.client = Client(self.cluster)
             except BaseException:
                 self.close()
@@ -156,7 +161,7 @@ class DaskBackend:
         scratch folder."""
         quiet = logging.getLogger("distributed")
         level = quiet.level
-        quiet.setLevel(logging.ERROR)  # the cluster's closing chatter (its own silence ends)
+        quiet.setLevel(logging.CRITICAL)  # the cluster's closing chatter (its silence ends)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")

@@ -82,25 +82,32 @@ def test_parts_of_another_sweep_exit_2(capsys, tmp_path):
     assert code == 2 and "holds the parts of another sweep" in err
 
 
-def test_sigint_then_the_same_command_gives_the_undisturbed_table(tmp_path):
-    """A sweep of 180 tasks interrupted by SIGINT once its first parts are kept: exit 130
-    with the parts left; the same command again completes the table."""
+@pytest.mark.parametrize("backend", ["local", "dask"])
+def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, backend):
+    """A sweep of 180 tasks interrupted by SIGINT once its first parts are kept — sent to
+    the whole process group as a terminal's Ctrl-C does (the Dask workers too) — exits 130
+    with two lines on stderr and the parts left; the same command again (on the other
+    backend) completes the table."""
     args = [*SMALL_ARGS[:-4], "--seeds", "60", "--duration", "3", "--task-runs", "4"]
     out = tmp_path / "r.parquet"
     cmd = [sys.executable, "-m", "ocp.cli", *args, "--out", str(out), "--json"]
-    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    proc = subprocess.Popen(cmd + ["--backend", backend], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
     parts = tmp_path / "r.parquet.parts"
     deadline = time.monotonic() + 120
     while len(list(parts.glob("task-*.parquet"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.01)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
-    assert "the same command resumes" in err and not out.exists()
+    assert err.splitlines() == [f"semiactive: the finished tasks are kept in {out}.parts; the "
+                                f"same command resumes the sweep", "semiactive: interrupted"]
+    assert not out.exists()
     kept = len(list(parts.glob("task-*.parquet")))
     assert 2 <= kept < 180
-    again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    other = "dask" if backend == "local" else "local"
+    again = subprocess.run(cmd + ["--backend", other], cwd=tmp_path, capture_output=True,
+                           text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     expected = run_sweep(small(seeds=60, duration=3.0))
     pd.testing.assert_frame_equal(read_table(out), expected, check_exact=True)
