@@ -215,13 +215,19 @@ def main(argv=None) -> int:
         parts = breakdown(car, acts, ctrl, args.repeats, seeds)
 
         # agreement
+        ny = len(car.output_names)
         ours_rec = record_of(res[OURS_A][2])
         ours_full = res[OURS_B][2]
         sim = res[SIM_SAME][2]
         R_nb, xf_nb = res[NUMBA_A][2]
         R_nbm, met_nb, _ = res[NUMBA_B][2]
+        groups = {"states": slice(0, car.nx), "outputs": slice(car.nx, car.nx + ny),
+                  "force, demand": slice(car.nx + ny, car.nx + ny + 2),
+                  "coefficient": slice(car.nx + ny + 2, car.nx + ny + 3)}
         agree = {
             "record: numba written out vs ours": record_gap(R_nb, ours_rec),
+            **{f"  of which {g}": record_gap(R_nb[:, sl], ours_rec[:, sl])
+               for g, sl in groups.items()},
             "record: numba matrix loops vs ours": record_gap(res[NUMBA_A_M][2][0], ours_rec),
             "record: numba states equal ours bit for bit": bool(np.array_equal(R_nb[:, :4],
                                                                                 ours_rec[:, :4])),
