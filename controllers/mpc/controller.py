@@ -5,8 +5,9 @@ with the Wk filter's states if weighted), the blocked condensed QP
 (:mod:`controllers.mpc.prediction`) and its step backend; :meth:`MPC.step` hands each
 sample's state and road data to the backend and records the wall time of the whole step.
 
-**Backends.** The step is a callable ``backend(state, road) -> (u [N], solved)``, made at
-start by ``step_factory(problem, osqp_settings, refinements)``: by default
+**Backends.** The step is a callable ``backend(state, k, w) -> (u [N], solved)``, made at
+start by ``step_factory(problem, osqp_settings, refinements, road)`` (``road``: the road
+samples padded by the horizon with the last one, with preview; else ``None``): by default
 :class:`~controllers.mpc.osqp_step.OSQPStep` (OSQP's Python interface, the reference);
 :func:`ocp.codegen.mpc.compiled_step_factory` makes the same step as compiled C (OSQP's
 code generation), which ``ocp.factory`` injects — controllers never import ``ocp``.
@@ -40,7 +41,7 @@ class MPC(NumericController):
     ----------
     settings : MPCSettings, optional
     step_factory : callable, optional
-        ``step_factory(problem, osqp_settings, refinements) -> backend`` (module
+        ``step_factory(problem, osqp_settings, refinements, road) -> backend`` (module
         docstring); default :class:`~controllers.mpc.osqp_step.OSQPStep`.
     """
 
@@ -106,12 +107,12 @@ class MPC(NumericController):
                                road_map(s.horizon, s.preview, mean), P, K,
                                [a.b_min for a in actuators], [a.b_max for a in actuators])
         self.problem = problem
-        self.backend = self.step_factory(problem, osqp_settings(s.eps, s.max_iter),
-                                         s.refinements)
         road = np.asarray(road_samples, dtype=float)
         # the window w_k … w_{k+N} at every k: the road padded with its last sample
         self._road = np.concatenate([road, np.full(s.horizon + 1, road[-1])]) if s.preview \
             else None
+        self.backend = self.step_factory(problem, osqp_settings(s.eps, s.max_iter),
+                                         s.refinements, self._road)
         self._xf = np.zeros(model.nx - vehicle.nx)  # Wk filter states (if any)
         self._cv0 = model.cv[:, :vehicle.nx]
         self._limits = (np.array([a.b_min for a in actuators]),
@@ -121,9 +122,7 @@ class MPC(NumericController):
     def step(self, k: int, x: np.ndarray, w: float) -> np.ndarray:
         start = time.perf_counter()
         state = np.concatenate([x, self._xf]) if self._wk else x
-        road = self._road[k:k + self.settings.horizon + 1] if self._road is not None \
-            else np.array([w], dtype=float)
-        u, solved = self.backend(state, road)
+        u, solved = self.backend(state, k, w)
         if not solved:
             self._fallbacks += 1
         if self._wk:
@@ -150,4 +149,5 @@ class MPC(NumericController):
             return {}
         return {"solve_time_median": float(np.median(t)),
                 "solve_time_p99": float(np.percentile(t, 99)), "solve_time_max": float(t.max()),
-                "qp_solves": int(getattr(self.backend, "solves", t.size))}
+                "qp_solves": int(getattr(self.backend, "solves", t.size)),
+                "mpc_step": getattr(self.backend, "backend", type(self.backend).__name__)}

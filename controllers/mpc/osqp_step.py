@@ -52,6 +52,9 @@ class OSQPStep:
         :func:`osqp_settings`.
     refinements : int
         Extra solves with re-predicted velocities (step 3).
+    road : ndarray or None
+        With preview, the road samples padded by the horizon (the window at sample ``k``
+        is ``road[k : k + nw]``); ``None``: the road data is the current height.
 
     Attributes
     ----------
@@ -59,8 +62,11 @@ class OSQPStep:
         QPs solved since construction.
     """
 
-    def __init__(self, problem: MPCProblem, settings: dict, refinements: int):
-        self.problem, self.refinements = problem, int(refinements)
+    backend = "python"
+
+    def __init__(self, problem: MPCProblem, settings: dict, refinements: int,
+                 road: np.ndarray | None = None):
+        self.problem, self.refinements, self.road = problem, int(refinements), road
         self.tol = 10.0 * settings["eps_abs"]
         nz = problem.nz
         self._solver = osqp.OSQP()
@@ -70,9 +76,10 @@ class OSQPStep:
         self.plan = np.zeros(nz)
         self.solves = 0
 
-    def __call__(self, state: np.ndarray, road: np.ndarray):
-        """``(u [N] (nu,), solved)`` for the state and road data of this sample."""
+    def __call__(self, state: np.ndarray, k: int, w: float):
+        """``(u [N] (nu,), solved)`` at sample ``k`` for the state and road height ``w``."""
         p = self.problem
+        road = self.road[k:k + p.nw] if self.road is not None else np.array([w])
         d = np.concatenate([state, road])
         q = p.G @ d
         v_free = p.Vd @ d
