@@ -231,6 +231,11 @@ def _cell(value) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+def _records(frame) -> list:
+    """A frame's rows as JSON-ready dicts (missing values as null)."""
+    return json.loads(frame.to_json(orient="records", double_precision=15))
+
+
 def _sweep_text(sweep, points, bound, args, seconds: float) -> None:
     configs = len(points) // (len(sweep.road_classes) * len(sweep.speeds))
     print(f"{sweep.runs:,} runs ({configs} configurations x {len(sweep.roads):,} roads) of "
@@ -287,11 +292,10 @@ def _sweep(args, step: Step) -> None:
     if args.plot:
         plot_pareto(points, args.plot, bound=bound)
     if args.json:
-        records = lambda f: json.loads(f.to_json(orient="records", double_precision=15))  # noqa: E731
         print(json.dumps({"sweep": sweep.to_dict(), "runs": len(table), "seconds": seconds,
                           "backend": args.backend, "out": args.out, "plot": args.plot,
-                          "points": records(points),
-                          "bound": None if bound is None else records(bound)}, indent=2))
+                          "points": _records(points),
+                          "bound": None if bound is None else _records(bound)}, indent=2))
         return
     _sweep_text(sweep, points, bound, args, seconds)
 

@@ -9,9 +9,9 @@ Both backends are context managers with the same small interface:
 * :class:`DaskBackend` submits them to Dask distributed: an in-process ``LocalCluster``
   of ``workers`` single-threaded worker processes by default (logs silenced, its scratch
   space in a temporary folder removed on close, glibc's malloc left to its defaults), or
-  the scheduler at an address, or a given ``Client``. Each task runs on one thread. ``setup = (prepare, key)`` runs
-  ``prepare(key(item))`` once per distinct key as a task of its own, and the items of that
-  key wait for it: the sweep compiles each configuration's loop once (into the disk cache
+  the scheduler at an address, or a given ``Client``. Each task runs on one thread.
+  ``setup = (prepare, key)`` runs ``prepare(key(item))`` once per distinct key as a task
+  of its own, and the items of that key wait for it: the sweep compiles each configuration's loop once (into the disk cache
   the workers of a machine share) before its tasks load it, once per worker process. A
   worker lost while tasks run is replaced and its tasks run again elsewhere (Dask's
   scheduler); tasks are pure, so the results are the same.
@@ -85,7 +85,8 @@ class DaskBackend:
     Raises
     ------
     ValueError
-        ``workers`` with a scheduler or a client, or a scheduler that cannot be reached.
+        ``workers`` with a scheduler or a client, a scheduler that cannot be reached, or
+        Dask distributed not installed (the ``dask`` extra).
     """
 
     name = "dask"
@@ -93,8 +94,12 @@ class DaskBackend:
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None,
                  client=None):
-        import dask
-        from distributed import Client, LocalCluster
+        try:
+            import dask
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ValueError("the dask backend needs Dask distributed: pip install "
+                             "'semiactive[dask]' (or dask[distributed])") from None
 
         if workers is not None and (scheduler or client):
             raise ValueError("--workers sizes the local cluster; a scheduler's cluster has "

@@ -23,8 +23,8 @@ from ocp.optimize.bound import clairvoyant_bound
 from ocp.studies.backends import open_backend
 from ocp.studies.sweep_plan import COMFORT, Configuration, Sweep, scenario_columns
 
-__all__ = ["pareto_points", "non_dominated", "bound_points", "check_bound", "ROAD_HOLDING", "COMFORT",
-           "CONDITION"]
+__all__ = ["pareto_points", "non_dominated", "bound_points", "check_bound", "ROAD_HOLDING",
+           "COMFORT", "CONDITION"]
 
 #: the road-holding metric of the front: RMS tyre deflection [m]
 ROAD_HOLDING = "rms_tire_deflection"

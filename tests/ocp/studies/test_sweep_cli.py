@@ -88,6 +88,7 @@ def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, back
     the whole process group as a terminal's Ctrl-C does (the Dask workers too) — exits 130
     with two lines on stderr and the parts left; the same command again (on the other
     backend) completes the table."""
+    pytest.importorskip("distributed")  # either way uses both backends
     args = [*SMALL_ARGS[:-4], "--seeds", "60", "--duration", "3", "--task-runs", "4"]
     out = tmp_path / "r.parquet"
     cmd = [sys.executable, "-m", "ocp.cli", *args, "--out", str(out), "--json"]
