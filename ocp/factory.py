@@ -6,13 +6,16 @@ from dataclasses import replace
 
 from controllers.add import ADD, SHADD
 from controllers.fuzzy import FuzzyController
+from controllers.h2 import H2Controller
 from controllers.lqr import LQR, OutputLQR
 from controllers.mpc import MPC, MPCSettings
 from controllers.passive import Passive
+from controllers.road_model import ISORoadModel
 from controllers.skyhook import Groundhook, Hybrid, Skyhook
 from models.actuators import CAR_DAMPERS, MR_DAMPERS, car_damper, car_parameter_defaults
 from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import FullCar, HalfCar, QuarterCar, QuarterCarSeat
+from ocp.codegen.mpc import compiled_step_factory
 
 __all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "make_vehicle",
            "make_road", "make_controller", "parse_overrides"]
@@ -37,8 +40,12 @@ CONTROLLERS = {
     "lqr-output": lambda actuators: OutputLQR(),
     "lqr-wk": lambda actuators: OutputLQR(weighting="Wk"),
     "fuzzy": lambda actuators: FuzzyController(),
-    "mpc": lambda actuators: MPC(MPCSettings()),
-    "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True)),
+    "lqr-h2": lambda actuators: H2Controller(),
+    # the MPC's step compiled (OSQP's code generation); without preview the road is
+    # predicted by the ISO 8608 shaping filter (at 20 m/s)
+    "mpc": lambda actuators: MPC(MPCSettings(road_model=ISORoadModel()),
+                                 compiled_step_factory()),
+    "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True), compiled_step_factory()),
 }
 
 

@@ -101,9 +101,10 @@ class MPC(NumericController):
         model = self.prediction_model(vehicle, dt)
         lengths = block_lengths(s.horizon, s.blocks)
         decay = s.road_model.decay(dt) if s.road_model is not None else None
-        P, K = terminal_weight(model, cost.W, cost.R(vehicle.nu), decay)
+        W = cost.weights(vehicle)
+        P, K = terminal_weight(model, W, cost.R(vehicle.nu), decay)
         mean = s.road_model.mean_prediction(dt, s.horizon) if decay is not None else None
-        problem = condensed_qp(model, cost.W, cost.R(vehicle.nu), lengths,
+        problem = condensed_qp(model, W, cost.R(vehicle.nu), lengths,
                                road_map(s.horizon, s.preview, mean), P, K,
                                [a.b_min for a in actuators], [a.b_max for a in actuators])
         self.problem = problem
