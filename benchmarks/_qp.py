@@ -2,16 +2,16 @@
 (the peers of ``bench_mpc.py``).
 
 Each sample of :class:`controllers.mpc.MPC` solves one to ``refinements + 1`` box QPs in
-the condensed forces ``U`` (kN)::
+the condensed block forces ``U`` (Jacobi-scaled units, kN for the applied force)::
 
     minimise ½ Uᵀ H U + qᵀ U   subject to   l ≤ U ≤ u
 
-with ``H`` fixed for the run (built in ``MPC.start``) and ``q``, ``l``, ``u`` new each
-time, warm-started from the shifted previous plan. :class:`RecordingMPC` wraps the
-private ``MPC._solver`` (an ``osqp.OSQP``) in a proxy that keeps every solved QP:
-``q``, ``l``, ``u``, the warm start and OSQP's answer. The replays solve exactly that
-sequence again, each QP timed with ``time.perf_counter`` around the solver's Python
-calls (data update, warm start, solve).
+with ``H`` fixed for the run (``MPC.problem``, built in ``MPC.start``) and ``q``, ``l``,
+``u`` new each time, warm-started from the shifted previous plan. :class:`RecordingMPC`
+runs the Python-driven reference step (:class:`controllers.mpc.OSQPStep`) and wraps its
+private ``osqp.OSQP`` in a proxy that keeps every solved QP: ``q``, ``l``, ``u``, the warm
+start and OSQP's answer. The replays solve exactly that sequence again, each QP timed with
+``time.perf_counter`` around the solver's Python calls (data update, warm start, solve).
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ import numpy as np
 import osqp
 from scipy import sparse
 
-from controllers.mpc import MPC
+from controllers.mpc import MPC, osqp_settings
 
 __all__ = ["QP", "RecordingMPC", "replay_osqp", "replay_daqp", "objective"]
 
@@ -72,18 +72,15 @@ class _Recorder:
 
 
 class RecordingMPC(MPC):
-    """:class:`MPC`, unchanged, with every QP it solves recorded in ``qps`` and its
-    Hessian and OSQP settings kept (``H``, ``osqp_settings``)."""
+    """:class:`MPC` on its Python-driven reference step, unchanged, with every QP it solves
+    recorded in ``qps`` and its Hessian and OSQP settings kept (``H``, ``osqp_settings``)."""
 
     def start(self, *args, **kwargs):
         super().start(*args, **kwargs)
         self.qps, self._k = [], [0]
-        self.H = self._H.copy()
-        s = self.settings
-        self.osqp_settings = dict(verbose=False, warm_starting=True, polishing=False,
-                                  eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
-                                  adaptive_rho=True, check_termination=5)
-        self._solver = _Recorder(self._solver, self.qps, self._k)
+        self.H = self.problem.H.copy()
+        self.osqp_settings = osqp_settings(self.settings.eps, self.settings.max_iter)
+        self.backend._solver = _Recorder(self.backend._solver, self.qps, self._k)
 
     def step(self, k, x, w):
         self._k[0] = k

@@ -1,43 +1,40 @@
-"""MPC: the same recorded QPs solved by OSQP's Python call, inside our MPC step, and by
-DAQP; do-mpc (IPOPT) beside them as the NLP peer of a different problem.
+"""MPC: our compiled step beside the Python-driven OSQP step and DAQP on the same QPs;
+do-mpc (IPOPT) beside them as the NLP peer of a different problem.
 
 **Scenario.** Thesis quarter car ``QuarterCar()`` with its default semi-active damper
 (b = 0 … 4000 N·s/m), ISO 8608 class C at 20 m/s (seed 0), dt = 1 ms, 2 s (2 000 steps),
-``MPC(MPCSettings(horizon=N))`` for N = 20 and 80 (road held over the horizon, one
-refinement, OSQP eps 1e-4 in kN, warm-started).
+three MPCs:
 
-**The recorded QPs.** One run per N with :class:`_qp.RecordingMPC` keeps every QP the
-MPC solves (``min ½UᵀHU + qᵀU, l ≤ U ≤ u``, ``N`` forces, ``H`` fixed, 1–2 per step) with
-its warm start. Then, on exactly those QPs:
+* ``preview`` — the default of ``mpc-preview``: ``MPCSettings(preview=True)``, N = 500
+  samples in 25 blocks (25 variables), the road previewed;
+* ``ISO road`` — the default of ``mpc``: ``MPCSettings(road_model=ISORoadModel())``, the
+  road predicted by its shaping filter;
+* ``N = 20`` — the MPC before blocking: ``MPCSettings(horizon=20, preview=True)``.
 
-* **OSQP, Python call** — a fresh ``osqp.OSQP`` set up as the MPC sets it up (same
-  eps, max_iter, rho adaptation, no polishing), ``update(q, l, u)``, ``warm_start(x)``,
-  ``solve()`` per QP, timed around those three calls; OSQP's own C ``solve_time`` too;
-* **OSQP at matched accuracy** — the same with eps 1e-9 (max_iter 1e5), so that its
-  solution is as exact as DAQP's; also the reference for the agreement figures;
-* **DAQP** (``daqp.Model``: dense active set for small QPs, made for MPC) — set up once
-  with ``H`` and the box, ``update(f, bupper, blower)`` + ``solve()`` per QP, the
-  previous active set as its warm start. An active-set solution is exact up to
-  round-off, so "same tolerance" is OSQP at eps 1e-9, not 1e-4;
-* **OSQP inside our MPC step** — ``MPC.step`` as ``simulate`` calls it (its own
-  ``solve_times``: linear term, bounds, 1–2 OSQP solves, velocity refinement), from
-  separate uninstrumented runs of the same deterministic loop.
+**Per step, in one run, interleaved repeats** (``--repeats``, default 7):
 
-Per step, the QP solvers' times are summed over that step's QPs, so they compare with
-the whole step. Agreement: ``max |ΔU|`` [kN] against OSQP eps 1e-9; the replayed OSQP
-eps 1e-4 against what the MPC got in the run.
+* **compiled step** — ``MPC.step`` with ``ocp.codegen.mpc.compiled_step_factory()`` (the
+  whole step in C: OSQP's generated solver and our driver), as ``simulate`` calls it,
+  timed around ``MPC.step``; and the C driver's own clock inside it;
+* **Python-driven OSQP step** — ``MPC.step`` on the reference ``OSQPStep`` (numpy + OSQP's
+  Python interface), the same QPs;
+* **the recorded QPs replayed** (``benchmarks/_qp.py``): OSQP's Python call
+  (``update`` + ``warm_start`` + ``solve``, as in the step, eps 1e-4), OSQP at eps 1e-9
+  (matched accuracy: an active-set solution is exact), and **DAQP** (``daqp.Model``:
+  dense active set, warm-started by its previous active set), each summed per step, with
+  the solvers' own ``solve_time`` (their C time without the Python call).
 
-**do-mpc** (``benchmarks/_dompc.py``) solves a *different* problem: the dissipative
-domain as two bilinear NLP constraints per stage, IPOPT/MUMPS. It runs ``--dompc-steps``
-steps (default 200) or ``--dompc-budget`` seconds per N, whichever comes first, in
-closed loop on our compiled plant. Its ratio to our step is time for time, not for the
-same problem.
+Agreement: the compiled step's forces against the reference's on the same states
+(``max |Δu|`` [N]); DAQP against OSQP at eps 1e-9 (``max |ΔU|``, QP units). do-mpc
+(``benchmarks/_dompc.py``, the dissipative domain as two bilinear NLP constraints per stage,
+IPOPT/MUMPS) runs ``--dompc-steps`` steps (default 200, 0 skips it) at N = 20 only.
 
 All figures are medians (and p99) of this run; ratios are between figures measured here.
 
 Run: ``python benchmarks/bench_mpc.py [--repeats N] [--dompc-steps S] [--dompc-budget SEC]
-[--soft] [--json FILE]`` (defaults 5, 200, 30; about 3 minutes on 2 cores). Needs do-mpc
-and daqp (the ``benchmarks`` extra). Writes nothing except the optional ``--json`` file.
+[--json FILE]`` (about 3 minutes on 2 cores). Needs daqp (and do-mpc unless
+``--dompc-steps 0``: the ``benchmarks`` extra). Writes nothing except the optional
+``--json`` file (the compiled step goes to the semiactive cache).
 """
 from __future__ import annotations
 
@@ -53,17 +50,17 @@ import numpy as np  # noqa: E402
 import osqp  # noqa: E402
 
 from _common import log, machine_facts, table, write_json  # noqa: E402
-from _dompc import import_do_mpc, run_dompc  # noqa: E402
-from _qp import RecordingMPC, objective, replay_daqp, replay_osqp  # noqa: E402
+from _qp import RecordingMPC, replay_daqp, replay_osqp  # noqa: E402
 from controllers.mpc import MPC, MPCSettings  # noqa: E402
+from controllers.road_model import ISORoadModel  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
 from ocp import simulate  # noqa: E402
-from ocp.codegen import build  # noqa: E402
-from ocp.integrators import get_integrator  # noqa: E402
-from ocp.sim.assembly import plant_function  # noqa: E402
+from ocp.codegen.mpc import compiled_step_factory  # noqa: E402
 
-HORIZONS = (20, 80)
+CONFIGS = {"preview": MPCSettings(preview=True),
+           "ISO road": MPCSettings(road_model=ISORoadModel()),
+           "N = 20": MPCSettings(horizon=20, preview=True)}
 DT, DURATION = 1e-3, 2.0
 TIGHT = dict(eps_abs=1e-9, eps_rel=1e-9, max_iter=100_000)
 
@@ -84,149 +81,139 @@ def per_step(qps, seconds) -> np.ndarray:
     return np.bincount(steps, weights=np.asarray(seconds, dtype=float))[np.unique(steps)]
 
 
-def record(n: int) -> RecordingMPC:
-    ctrl = RecordingMPC(MPCSettings(horizon=n))
-    simulate(road(), QuarterCar(), ctrl, duration=DURATION, dt=DT)
-    return ctrl
+def drive(ctrl, car, states, w):
+    """``ctrl`` started and stepped through the given states (the reference run's): its
+    forces, the wall time of every ``MPC.step`` and, for the compiled step, its C clock."""
+    ctrl.start(car, DT, car.default_actuators(), w)
+    u, inner = np.empty((len(states), car.nu)), []
+    c_clock = hasattr(ctrl.backend, "seconds")
+    gc.collect()
+    for k, x in enumerate(states):
+        u[k] = ctrl.step(k, x, w[k])
+        if c_clock:
+            inner.append(ctrl.backend.seconds)
+    return u, np.array(ctrl.solve_times), np.array(inner)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=5, help="passes of every method per N")
+    ap.add_argument("--repeats", type=int, default=7, help="passes of every method")
     ap.add_argument("--dompc-steps", type=int, default=200,
-                    help="closed-loop steps of do-mpc per N (default 200)")
+                    help="closed-loop steps of do-mpc at N = 20 (default 200; 0 skips it)")
     ap.add_argument("--dompc-budget", type=float, default=30.0,
                     help="stop a do-mpc run after this many seconds of solves (default 30)")
-    ap.add_argument("--soft", action="store_true", help="soft dissipative constraints in do-mpc")
     ap.add_argument("--json", metavar="FILE", help="also write every number to FILE")
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.dompc_steps < 2 or args.dompc_budget <= 0:
-        ap.error("--repeats >= 1, --dompc-steps >= 2 and --dompc-budget > 0 required")
+    if args.repeats < 1 or args.dompc_steps < 0 or args.dompc_budget <= 0:
+        ap.error("--repeats >= 1, --dompc-steps >= 0 and --dompc-budget > 0 required")
     wall0 = time.perf_counter()
     import daqp  # noqa: F401  (fail early if the benchmarks extra is missing)
 
-    log("recording the QPs (one instrumented run per N) …")
-    rec = {n: record(n) for n in HORIZONS}
-    times = {n: {"step": [], "osqp": [], "osqp_c": [], "tight": [], "daqp": [], "daqp_c": []}
-             for n in HORIZONS}
+    car, n_full = QuarterCar(), int(round(DURATION / DT))
+    w = road().samples(DT, n_full)
+    factory = compiled_step_factory()
+    log("recording the QPs (one reference run per configuration) and compiling the steps …")
+    rec, runs = {}, {}
+    for name, s in CONFIGS.items():
+        rec[name] = RecordingMPC(s)
+        runs[name] = simulate(road(), car, rec[name], duration=DURATION, dt=DT)
+        drive(MPC(s, factory), car, runs[name].x[:2], w)  # build (or load) the library
+    keys = ("compiled", "compiled_c", "python", "osqp", "osqp_c", "tight", "daqp", "daqp_c")
+    times = {n: {k: [] for k in keys} for n in CONFIGS}
     last = {}
     for r in range(args.repeats):
-        for n in HORIZONS:
-            log(f"pass {r + 1}/{args.repeats}, N = {n}")
-            c = rec[n]
-            ctrl = MPC(MPCSettings(horizon=n))
-            gc.collect()
-            res = simulate(road(), QuarterCar(), ctrl, duration=DURATION, dt=DT)
-            times[n]["step"].append(np.array(ctrl.solve_times))
+        for name, s in CONFIGS.items():
+            log(f"pass {r + 1}/{args.repeats}: {name}")
+            states, c = runs[name].x, rec[name]
+            u_c, t_c, t_inner = drive(MPC(s, factory), car, states, w)
+            u_p, t_p, _ = drive(MPC(s), car, states, w)
+            times[name]["compiled"].append(t_c)
+            times[name]["compiled_c"].append(t_inner)
+            times[name]["python"].append(t_p)
+            last[name, "du"] = float(np.max(np.abs(u_c - u_p)))
             for key, fn in (("osqp", lambda: replay_osqp(c.H, c.qps, c.osqp_settings)),
                             ("daqp", lambda: replay_daqp(c.H, c.qps))):
                 gc.collect()
                 out = fn()
-                times[n][key].append(out["wall"])
-                times[n][key + "_c"].append(out["inner"])
-                last[n, key] = out
+                times[name][key].append(per_step(c.qps, out["wall"]))
+                times[name][key + "_c"].append(per_step(c.qps, out["inner"]))
+                last[name, key] = out
             if r < min(args.repeats, 3):  # the slow, tight OSQP: at most 3 passes
                 gc.collect()
                 out = replay_osqp(c.H, c.qps, {**c.osqp_settings, **TIGHT})
-                times[n]["tight"].append(out["wall"])
-                last[n, "tight"] = out
-            last[n, "result"] = res
+                times[name]["tight"].append(per_step(c.qps, out["wall"]))
+                last[name, "tight"] = out
 
-    # do-mpc on our compiled plant, same road samples and initial state as simulate
-    car = QuarterCar()
-    n_full = int(round(DURATION / DT))
-    w = np.array(road().samples(DT, n_full))
-    x0 = car.equilibrium(w[0])
-    plant = build(plant_function(car, car.default_actuators(), get_integrator("zoh"), DT)).function
-    dompc = {}
-    for n in HORIZONS:
-        log(f"do-mpc: N = {n}, up to {args.dompc_steps} steps / {args.dompc_budget:g} s")
+    dompc = None
+    if args.dompc_steps:
+        from _dompc import import_do_mpc, run_dompc
+        from ocp.codegen import build
+        from ocp.integrators import get_integrator
+        from ocp.sim.assembly import plant_function
+        plant = build(plant_function(car, car.default_actuators(), get_integrator("zoh"),
+                                     DT)).function
+        log(f"do-mpc: N = 20, up to {args.dompc_steps} steps / {args.dompc_budget:g} s")
         try:
-            dompc[n] = run_dompc(n, min(args.dompc_steps, n_full), args.dompc_budget, args.soft,
-                                 plant, w, x0, DT)
+            dompc = run_dompc(20, min(args.dompc_steps, n_full), args.dompc_budget, False,
+                              plant, np.array(w), car.equilibrium(w[0]), DT)
+            dompc["version"] = import_do_mpc().__version__
         except Exception as exc:  # report, do not hide, a peer that fails to run
-            dompc[n] = {"error": f"{type(exc).__name__}: {exc}"}
+            dompc = {"error": f"{type(exc).__name__}: {exc}"}
 
     # ----------------------------------------------------------------- report
     facts = {**machine_facts(), "osqp": getattr(osqp, "__version__", "?"),
-             "daqp": _version("daqp"), "do_mpc": import_do_mpc().__version__}
-    print("# MPC: the same recorded QPs, three ways, and do-mpc\n")
-    print(f"QuarterCar(), {road().describe()}, dt = 1 ms, {n_full} steps, road held over the "
-          f"horizon; {args.repeats} passes of every method (do-mpc: one run). Medians, p99.")
+             "daqp": _version("daqp")}
+    print("# MPC: the compiled step, the Python-driven OSQP step and DAQP on the same QPs\n")
+    print(f"QuarterCar(), {road().describe()}, dt = 1 ms, {n_full} steps; {args.repeats} "
+          "interleaved passes of every method. Medians, p99 over all steps of all passes.")
     print("machine: " + ", ".join(f"{k} {v}" for k, v in facts.items()))
     report = {}
-    for n in HORIZONS:
-        c, t = rec[n], times[n]
-        qps = c.qps
-        ref = last[n, "tight"]["x"]
-        dx = lambda xs: float(max(np.max(np.abs(a - b)) for a, b in zip(xs, ref)))  # noqa: E731
-        gap = [(objective(c.H, q, a) - objective(c.H, q, b)) / max(abs(objective(c.H, q, b)),
-                                                                     1e-12)
-               for q, a, b in zip(qps, last[n, "osqp"]["x"], ref)]
-        per_qp = {"OSQP Python call (eps 1e-4, as the MPC)": np.concatenate(t["osqp"]),
-                  "  of which OSQP's C solve_time": np.concatenate(t["osqp_c"]),
-                  "OSQP Python call (eps 1e-9, matched accuracy)": np.concatenate(t["tight"]),
-                  "DAQP Model.update + solve": np.concatenate(t["daqp"]),
-                  "  of which DAQP's solve_time": np.concatenate(t["daqp_c"])}
-        steps = {"ours: MPC.step (OSQP inside, the whole step)": np.concatenate(t["step"]),
-                 "OSQP Python call eps 1e-4, summed per step": np.concatenate(
-                     [per_step(qps, s) for s in t["osqp"]]),
-                 "OSQP Python call eps 1e-9, summed per step": np.concatenate(
-                     [per_step(qps, s) for s in t["tight"]]),
-                 "DAQP, summed per step": np.concatenate([per_step(qps, s) for s in t["daqp"]])}
-        sq, ss = {k: stats(v) for k, v in per_qp.items()}, {k: stats(v) for k, v in steps.items()}
-        daqp_med = sq["DAQP Model.update + solve"]["median_us"]
-        daqp_step = ss["DAQP, summed per step"]["median_us"]
-        agree = {
-            "OSQP replay vs the run (kN)": float(max(np.max(np.abs(q.x - x)) for q, x in
-                                                     zip(qps, last[n, "osqp"]["x"]))),
-            "OSQP eps 1e-4 vs eps 1e-9 (kN)": dx(last[n, "osqp"]["x"]),
-            "DAQP vs OSQP eps 1e-9 (kN)": dx(last[n, "daqp"]["x"]),
-            "OSQP eps 1e-4 relative objective gap, median": float(np.median(gap)),
-        }
-        it = {k: float(np.median(last[n, k]["iterations"])) for k in ("osqp", "tight", "daqp")}
-        bad = {k: int(sum(s != "solved" for s in last[n, k]["status"]))
-               for k in ("osqp", "tight", "daqp")}
-        res = last[n, "result"]
-        print(f"\n## N = {n}: {len(qps)} QPs in {n_full} steps ({len(qps) / n_full:.2f} per "
-              f"step), {n} variables; fallbacks {res.info['fallbacks']}; RMS body acc "
-              f"{res.metrics['rms_body_acc']:.4f} m/s²\n")
-        table(("per QP", "QPs timed", "median [µs]", "p99 [µs]", "/ DAQP (median)"),
-              [(k, v["n"], f"{v['median_us']:.1f}", f"{v['p99_us']:.1f}",
-                f"{v['median_us'] / daqp_med:.1f}") for k, v in sq.items()])
-        print()
-        rows = [(k, v["n"], f"{v['median_us']:.1f}", f"{v['p99_us']:.1f}",
-                 f"{v['median_us'] / daqp_step:.1f}") for k, v in ss.items()]
-        d = dompc[n]
-        if "error" in d:
-            rows.append(("do-mpc (IPOPT, different problem)", 0, "FAILED", d["error"][:60], ""))
-        else:
-            rows.append((f"do-mpc (IPOPT, different problem), {d['failures']} failed solves",
-                         d["steps"], f"{d['median_us']:.0f}", f"{d['p99_us']:.0f}",
-                         f"{d['median_us'] / daqp_step:.0f}"))
-        table(("per step", "steps timed", "median [µs]", "p99 [µs]", "/ DAQP per step"), rows)
-        print("\nmedian iterations per QP: " + ", ".join(f"{k} {v:g}" for k, v in it.items())
-              + "; not solved: " + ", ".join(f"{k} {v}" for k, v in bad.items()))
+    for name, s in CONFIGS.items():
+        c, t = rec[name], times[name]
+        res = runs[name]
+        st = {k: stats(np.concatenate(v)) for k, v in t.items()}
+        ref = last[name, "tight"]["x"]
+        agree = {"compiled vs Python step, max |du| [N]": last[name, "du"],
+                 "DAQP vs OSQP eps 1e-9, max |dU|": float(max(
+                     np.max(np.abs(a - b)) for a, b in zip(last[name, "daqp"]["x"], ref))),
+                 "OSQP eps 1e-4 vs eps 1e-9, max |dU|": float(max(
+                     np.max(np.abs(a - b)) for a, b in zip(last[name, "osqp"]["x"], ref)))}
+        it = {k: float(np.median(last[name, k]["iterations"])) for k in ("osqp", "tight", "daqp")}
+        label = MPC(s).label
+        print(f"\n## {name}: {label}, {c.problem.nz} variables, {len(c.qps)} QPs "
+              f"({len(c.qps) / n_full:.2f} per step); fallbacks {res.info['fallbacks']}; "
+              f"RMS body acc {res.metrics['rms_body_acc']:.4f} m/s²\n")
+        daqp_med = st["daqp"]["median_us"]
+        names = {"compiled": "compiled step: MPC.step (C driver + OSQP codegen, via ctypes)",
+                 "compiled_c": "  of which the C call itself (its own clock)",
+                 "python": "Python-driven OSQP step: MPC.step (numpy + OSQP Python)",
+                 "osqp": "OSQP Python call eps 1e-4 on the recorded QPs, per step",
+                 "osqp_c": "  of which OSQP's own solve_time",
+                 "tight": "OSQP Python call eps 1e-9 (matched accuracy), per step",
+                 "daqp": "DAQP Model.update + solve on the recorded QPs, per step",
+                 "daqp_c": "  of which DAQP's own solve_time"}
+        table(("per step", "steps timed", "median [µs]", "p99 [µs]", "/ DAQP (median)"),
+              [(names[k], v["n"], f"{v['median_us']:.1f}", f"{v['p99_us']:.1f}",
+                f"{v['median_us'] / daqp_med:.1f}") for k, v in st.items()])
+        print("\nmedian iterations per QP: " + ", ".join(f"{k} {v:g}" for k, v in it.items()))
         print("agreement: " + ", ".join(f"{k} {v:.1e}" for k, v in agree.items()))
-        step = ss["ours: MPC.step (OSQP inside, the whole step)"]["median_us"]
-        osqp_med = sq["OSQP Python call (eps 1e-4, as the MPC)"]["median_us"]
-        rest = step - ss["OSQP Python call eps 1e-4, summed per step"]["median_us"]
-        print(f"=> WHERE WE ARE SLOWER: DAQP solves these QPs {osqp_med / daqp_med:.1f}× faster "
-              f"than OSQP at our eps 1e-4 (and exactly); our whole step takes "
-              f"{step / daqp_step:.1f}× DAQP's solves per step. The rest of our step (step "
-              f"minus its OSQP calls, medians) is ≈ {rest:.0f} µs of numpy work.")
-        if "error" not in d:
-            print(f"   do-mpc (NLP with bilinear constraints, a different problem): "
-                  f"{d['median_us'] / step:.0f}× our step (median), setup {d['setup_s']:.1f} s, "
-                  f"IPOPT iterations median {d['iters_median']:.0f} (max {d['iters_max']}), "
-                  f"window RMS body acc {d['rms_body_acc']:.4f} vs ours "
-                  f"{np.sqrt(np.mean(res.outputs['body_acc'][:d['steps']] ** 2)):.4f} m/s².")
-        report[n] = {"per_qp": sq, "per_step": ss, "agreement": agree, "iterations": it,
-                     "not_solved": bad, "qps": len(qps), "do_mpc": d}
+        report[name] = {"label": label, "per_step": st, "agreement": agree, "iterations": it,
+                        "qps": len(c.qps), "variables": c.problem.nz}
+    if dompc is not None:
+        n20 = report["N = 20"]["per_step"]["compiled"]["median_us"]
+        if "error" in dompc:
+            print(f"\ndo-mpc (N = 20): FAILED {dompc['error'][:200]}")
+        else:
+            print(f"\ndo-mpc {dompc['version']} (N = 20, IPOPT, bilinear constraints: a "
+                  f"different problem): {dompc['steps']} steps, median {dompc['median_us']:.0f} "
+                  f"µs (p99 {dompc['p99_us']:.0f}), {dompc['median_us'] / n20:.0f}× our "
+                  f"compiled step at N = 20; {dompc['failures']} failed solves, setup "
+                  f"{dompc['setup_s']:.1f} s")
+        report["do_mpc"] = dompc
     facts["wall_s"] = round(time.perf_counter() - wall0, 1)
     print(f"\ntotal wall time {facts['wall_s']:.0f} s")
     if args.json:
-        write_json(args.json, {"machine": facts, "results": report, "soft": args.soft})
+        write_json(args.json, {"machine": facts, "results": report})
     return 0
 
 
