@@ -28,7 +28,9 @@ and the final state against ``run_loop`` of the loop ``simulate`` uses); numba's
 vs ours, the worst ``|a − b| / |b|`` over all runs and metrics.
 
 W = 2 (all cores here) is the comparison; W = 1 for context. Medians of ``--repeats``,
-interleaved. Run: ``python benchmarks/bench_batch.py [--runs 1000] [--repeats 5]
+interleaved, of the wall time and of the process's CPU time (all threads: on a machine
+shared with other jobs the steadier figure; CPU / W is the wall time W idle cores would
+take). Run: ``python benchmarks/bench_batch.py [--runs 1000] [--repeats 5]
 [--controllers skyhook lqr fuzzy] [--json FILE]`` (about 1 minute). Writes nothing except
 the optional ``--json`` file.
 """
@@ -144,8 +146,18 @@ def main(argv=None) -> int:
             tasks[f"peer runs: numba prange, {wk} thread(s)"] = runs_only
             tasks[f"context roads: FFT recipe (irfft), {wk} thread(s)"] = (
                 lambda wk=wk: fft_roads(roads, DT, n, wk))
+        cpu = {k: [] for k in tasks}
+
+        def with_cpu(key, fn):  # the process's CPU time too (all threads)
+            def run():
+                c0 = time.process_time()
+                out = fn()
+                cpu[key].append(time.process_time() - c0)
+                return out
+            return run
+
         log(f"{name}: timing ({args.repeats} repeats) …")
-        res = interleaved(tasks, args.repeats)
+        res = interleaved({k: with_cpu(k, fn) for k, fn in tasks.items()}, args.repeats)
 
         batch = res[f"ours simulate_batch, {workers[0]} thread(s)"][2]
         peer = res[f"peer runs: numba prange, {workers[0]} thread(s)"][2]
@@ -162,7 +174,8 @@ def main(argv=None) -> int:
             res[f"ours simulate_batch, {workers[1]} thread(s)"][2].values, batch.values))
         infos = {wk: res[f"ours simulate_batch, {wk} thread(s)"][2].info for wk in workers}
         report[name] = {
-            "timings": {k: {"median_s": v[0], "times_s": v[1]} for k, v in res.items()},
+            "timings": {k: {"median_s": v[0], "times_s": v[1], "cpu_median_s": float(
+                np.median(cpu[k])), "cpu_s": cpu[k]} for k, v in res.items()},
             "info": {wk: {k: v for k, v in i.items() if isinstance(v, (int, float, str))}
                      for wk, i in infos.items()},
             "metrics_gap_numba_vs_ours": worst, "bitwise_vs_simulate": same,
@@ -179,6 +192,7 @@ def main(argv=None) -> int:
     print(f"numba JIT of the prange batch (excluded): {jit:.2f} s")
     for name, rep in report.items():
         t = {k: v["median_s"] for k, v in rep["timings"].items()}
+        c = {k: v["cpu_median_s"] for k, v in rep["timings"].items()}
         rows = []
         for wk in workers:
             ours = t[f"ours simulate_batch, {wk} thread(s)"]
@@ -186,16 +200,22 @@ def main(argv=None) -> int:
             pr, pn = t[f"peer roads: sample_roads, {wk} thread(s)"], \
                 t[f"peer runs: numba prange, {wk} thread(s)"]
             fft = t[f"context roads: FFT recipe (irfft), {wk} thread(s)"]
+            c_ours = c[f"ours simulate_batch, {wk} thread(s)"]
+            c_peer = c[f"peer roads: sample_roads, {wk} thread(s)"] + \
+                c[f"peer runs: numba prange, {wk} thread(s)"]
             rows.append((f"ours simulate_batch, {wk} thread(s)", f"{ours:.3f}",
                          f"{ours / R * 1e3:.3f}", f"{info['road_seconds']:.3f}",
-                         f"{info['run_seconds']:.3f}", f"{ours / (pr + pn):.2f}"))
+                         f"{info['run_seconds']:.3f}", f"{c_ours:.2f}",
+                         f"{ours / (pr + pn):.2f}"))
             rows.append((f"numba: sample_roads + prange, {wk} thread(s)", f"{pr + pn:.3f}",
-                         f"{(pr + pn) / R * 1e3:.3f}", f"{pr:.3f}", f"{pn:.3f}", "1"))
+                         f"{(pr + pn) / R * 1e3:.3f}", f"{pr:.3f}", f"{pn:.3f}",
+                         f"{c_peer:.2f}", "1"))
             rows.append((f"  context: FFT-recipe roads, {wk} thread(s)", f"{fft:.3f}",
-                         f"{fft / R * 1e3:.3f}", f"{fft:.3f}", "", ""))
+                         f"{fft / R * 1e3:.3f}", f"{fft:.3f}", "",
+                         f"{c[f'context roads: FFT recipe (irfft), {wk} thread(s)']:.2f}", ""))
         print(f"\n{name}: mean RMS body acc {rep['mean_rms_body_acc']:.4f} m/s²")
-        table(("method", "total [s]", "per run [ms]", "roads [s]", "runs [s]", "/ numba"),
-              rows)
+        table(("method", "total [s]", "per run [ms]", "roads [s]", "runs [s]", "CPU [s]",
+               "/ numba"), rows)
         ours2 = t[f"ours simulate_batch, {workers[0]} thread(s)"]
         print(f"ours equals simulate() bit for bit on runs {list(rep['bitwise_vs_simulate'])}: "
               f"{all(rep['bitwise_vs_simulate'].values())}; 1 thread equals 2: "
