@@ -12,6 +12,11 @@ samples padded by the horizon with the last one, with preview; else ``None``): b
 :func:`ocp.codegen.mpc.compiled_step_factory` makes the same step as compiled C (OSQP's
 code generation), which ``ocp.factory`` injects — controllers never import ``ocp``.
 
+**MR dampers.** With an MR damper (Spencer's, with a voltage input) the constraints are its
+force band (:mod:`controllers.mpc.mr_band`): the first block's from the damper's observed
+state, the later blocks' from the damping its filtered voltage can reach by then; the
+demand goes through the damper's inverse model as every demand does.
+
 **Fallback.** A sample whose QP OSQP did not solve uses the LQR of the same cost
 (``u = −K_f d``); :meth:`MPC.fallback_count` counts them. Whatever the MPC demands, the
 simulator passes it through the actuators, so the applied force is always dissipative.
@@ -24,6 +29,7 @@ import numpy as np
 
 from controllers.base import NumericController
 from controllers.mpc.grid import block_lengths
+from controllers.mpc.mr_band import MRBand
 from controllers.mpc.osqp_step import OSQPStep, osqp_settings
 from controllers.mpc.prediction import (PredictionModel, condensed_qp, problem_bytes, road_map,
                                         terminal_weight)
@@ -114,6 +120,10 @@ class MPC(NumericController):
             else None
         self.backend = self.step_factory(problem, osqp_settings(s.eps, s.max_iter),
                                          s.refinements, self._road)
+        # an MR damper with a voltage input: its force band from its observed state
+        mr = s.mr_band and any(getattr(a, "continuous", False) and a.controllable
+                               for a in actuators)
+        self._mr = MRBand(vehicle, actuators, dt, lengths) if mr else None
         self._xf = np.zeros(model.nx - vehicle.nx)  # Wk filter states (if any)
         self._cv0 = model.cv[:, :vehicle.nx]
         self._limits = (np.array([a.b_min for a in actuators]),
@@ -123,7 +133,14 @@ class MPC(NumericController):
     def step(self, k: int, x: np.ndarray, w: float) -> np.ndarray:
         start = time.perf_counter()
         state = np.concatenate([x, self._xf]) if self._wk else x
-        u, solved = self.backend(state, k, w)
+        band = None
+        if self._mr is not None:
+            unit, nu = self.problem.unit, self.problem.nu
+            first_lo, first_hi, b_lo, b_hi = self._mr.bounds(x)
+            band = (first_lo / unit[:nu], first_hi / unit[:nu], b_lo / unit, b_hi / unit)
+        u, solved = self.backend(state, k, w, band)
+        if self._mr is not None:
+            self._mr.applied(u)
         if not solved:
             self._fallbacks += 1
         if self._wk:

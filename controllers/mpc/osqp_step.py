@@ -76,8 +76,9 @@ class OSQPStep:
         self.plan = np.zeros(nz)
         self.solves = 0
 
-    def __call__(self, state: np.ndarray, k: int, w: float):
-        """``(u [N] (nu,), solved)`` at sample ``k`` for the state and road height ``w``."""
+    def __call__(self, state: np.ndarray, k: int, w: float, band=None):
+        """``(u [N] (nu,), solved)`` at sample ``k`` for the state and road height ``w``;
+        ``band`` as :meth:`MPCProblem.bounds`."""
         p = self.problem
         road = self.road[k:k + p.nw] if self.road is not None else np.array([w])
         d = np.concatenate([state, road])
@@ -87,7 +88,7 @@ class OSQPStep:
         v = v_free + p.Vu @ plan
         solved = None
         for i in range(self.refinements + 1):
-            lo, hi = p.bounds(v)
+            lo, hi = p.bounds(v, band)
             if i == 0:
                 self._solver.update(q=q, l=lo, u=hi)
             else:
@@ -100,7 +101,7 @@ class OSQPStep:
                 break
             solved = plan = res.x
             v = v_free + p.Vu @ solved
-            lo, hi = p.bounds(v)
+            lo, hi = p.bounds(v, band)
             if np.all((solved >= lo - self.tol) & (solved <= hi + self.tol)):
                 break  # a fixed point: the plan meets the bounds of its own velocities
         if solved is None:

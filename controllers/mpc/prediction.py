@@ -131,10 +131,18 @@ class MPCProblem:
     def nd(self) -> int:
         return self.G.shape[1]
 
-    def bounds(self, v: np.ndarray):
-        """``(lo, hi)`` [QP units] of every decision at the block-mean velocities ``v`` [m/s]."""
-        a, b = -self.b_min * v, -self.b_max * v
-        return np.minimum(a, b), np.maximum(a, b)
+    def bounds(self, v: np.ndarray, band=None):
+        """``(lo, hi)`` [QP units] of every decision at the block-mean velocities ``v`` [m/s].
+
+        ``band`` (an MR damper's, :class:`~controllers.mpc.mr_band.MRBand`, in QP units)
+        replaces the damping range per decision and the first block's interval:
+        ``(first_lo, first_hi, b_lo, b_hi)``."""
+        b_min, b_max = (self.b_min, self.b_max) if band is None else band[2:]
+        a, b = -b_min * v, -b_max * v
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        if band is not None:
+            lo[:self.nu], hi[:self.nu] = band[0], band[1]
+        return lo, hi
 
 
 def condensed_prediction(phi, bd, l0, l1, n: int):

@@ -46,6 +46,11 @@ class MPCSettings:
         Weight the ISO 2631-1 Wk-filtered comfort acceleration: the filter's states join
         the prediction model, and the controller runs the filter on the acceleration it
         computes with the force the actuator delivers.
+    mr_band : bool
+        With an MR damper, constrain its force to what it can deliver from its observed
+        state (:mod:`controllers.mpc.mr_band`); default ``False``, the nominal
+        ``[b_min, b_max]`` of the ideal actuator: on the Spencer car the band makes the
+        preview MPC's comfort worse, not better (``benchmarks/bench_mpc_mr.py``).
     """
 
     horizon: int = 500
@@ -57,6 +62,7 @@ class MPCSettings:
     max_iter: int = 200
     eps: float = 1e-4
     weighting: str = "none"
+    mr_band: bool = False
 
     def __post_init__(self):
         for name, lo in (("horizon", 1), ("blocks", 1), ("refinements", 0), ("max_iter", 1)):
@@ -68,8 +74,9 @@ class MPCSettings:
         if self.blocks == 1 and self.horizon > 1:
             raise ValueError("blocks must be >= 2 when horizon > 1 (the first block is the "
                              "applied force, one sample long)")
-        if not isinstance(self.preview, (bool, np.bool_)):
-            raise ValueError(f"preview must be True or False, got {self.preview!r}")
+        for name in ("preview", "mr_band"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.road_model is not None and not isinstance(self.road_model, ISORoadModel):
             raise ValueError(f"road_model must be an ISORoadModel or None, got "
                              f"{self.road_model!r}")

@@ -69,13 +69,18 @@ static const double KF[NU * ND] = {{{kf}}};
 static double plan[NZ];
 static long solves;
 
-static void mpc_bounds(const double *v, double *lo, double *hi) {{
+/* band: NULL (the actuators' ranges), or an MR damper's [first_lo (NU), first_hi (NU),
+   b_lo (NZ), b_hi (NZ)] in QP units (MPCProblem.bounds) */
+static void mpc_bounds(const double *v, const double *band, double *lo, double *hi) {{
+  const double *bmin = band ? band + 2 * NU : BMIN, *bmax = band ? band + 2 * NU + NZ : BMAX;
   int j;
   for (j = 0; j < NZ; ++j) {{
-    double a = -BMIN[j] * v[j], b = -BMAX[j] * v[j];
+    double a = -bmin[j] * v[j], b = -bmax[j] * v[j];
     lo[j] = a < b ? a : b;
     hi[j] = a < b ? b : a;
   }}
+  if (band)
+    for (j = 0; j < NU; ++j) {{ lo[j] = band[j]; hi[j] = band[NU + j]; }}
 }}
 
 static void mpc_matvec(const double *M, int rows, int cols, const double *x, double *y) {{
@@ -108,8 +113,8 @@ SA_MPC_EXPORT void {prefix}plan(double *out) {{ memcpy(out, plan, sizeof plan); 
 
 /* u [N] of this sample; returns 0 (QP solved), 1 (fallback), 2 (OSQP error);
    seconds: the wall time of this call */
-SA_MPC_EXPORT int {prefix}step(const double *state, const double *road, double *u,
-                                  double *seconds) {{
+SA_MPC_EXPORT int {prefix}step(const double *state, const double *road, const double *band,
+                               double *u, double *seconds) {{
   struct timespec t0, t1;
   double d[ND], qv[2 * NZ], *q = qv, *vfree = qv + NZ, cur[NZ], v[NZ], lo[NZ], hi[NZ], ws[NZ];
   int i, j, status = 1;
@@ -121,7 +126,7 @@ SA_MPC_EXPORT int {prefix}step(const double *state, const double *road, double *
   mpc_matvec(VU, NZ, NZ, cur, v);
   for (j = 0; j < NZ; ++j) v[j] += vfree[j];
   for (i = 0; i <= REFINEMENTS; ++i) {{
-    mpc_bounds(v, lo, hi);
+    mpc_bounds(v, band, lo, hi);
     if (osqp_update_data_vec(&{prefix}solver, i == 0 ? q : 0, lo, hi)) {{ status = 2; break; }}
     for (j = 0; j < NZ; ++j) ws[j] = mpc_clip(cur[j], lo[j], hi[j]);
     if (osqp_warm_start(&{prefix}solver, ws, 0)) {{ status = 2; break; }}
@@ -132,7 +137,7 @@ SA_MPC_EXPORT int {prefix}step(const double *state, const double *road, double *
     memcpy(cur, {prefix}solver.solution->x, sizeof cur);
     mpc_matvec(VU, NZ, NZ, cur, v);
     for (j = 0; j < NZ; ++j) v[j] += vfree[j];
-    mpc_bounds(v, lo, hi);
+    mpc_bounds(v, band, lo, hi);
     for (j = 0; j < NZ; ++j)
       if (cur[j] < lo[j] - TOL || cur[j] > hi[j] + TOL) break;
     if (j == NZ) break;                              /* a fixed point of the bounds */
@@ -229,13 +234,14 @@ class CompiledStep:
         self._lib, self.library, self.problem, self.cache_hit = lib, library, problem, False
         self._key = str(library)
         self._step = getattr(lib, f"{_PREFIX}step")
-        self._step.argtypes = [_P, _P, _P, _P]
+        self._step.argtypes = [_P, _P, _P, _P, _P]
         self._step.restype = ctypes.c_int
         self._solves = getattr(lib, f"{_PREFIX}solves")
         self._solves.restype = ctypes.c_long
         self._plan = getattr(lib, f"{_PREFIX}plan")
         self._plan.argtypes = [_P]
         self._u, self._t = np.zeros(problem.nu), np.zeros(1)
+        self._band = np.zeros(2 * (problem.nu + problem.nz))
         self._state, self._w = np.zeros(problem.nd - problem.nw), np.zeros(1)
         self._road = None
         self.road = None
@@ -250,6 +256,7 @@ class CompiledStep:
         self.road = None if road is None else np.ascontiguousarray(road, dtype=float)
         base = (self.road if self.road is not None else self._w).ctypes.data
         self._args = (self._state.ctypes.data, base, self._u.ctypes.data, self._t.ctypes.data)
+        self._band_address = self._band.ctypes.data
 
     @property
     def solves(self) -> int:
@@ -267,7 +274,7 @@ class CompiledStep:
     def seconds(self) -> float:
         return float(self._t[0])
 
-    def __call__(self, state: np.ndarray, k: int, w: float):
+    def __call__(self, state: np.ndarray, k: int, w: float, band=None):
         """``(u [N] (nu,), solved)`` at sample ``k`` (as :class:`OSQPStep`)."""
         if _OWNERS.get(self._key) is not self:
             raise RuntimeError("another MPC has restarted this compiled step (one instance "
@@ -278,7 +285,9 @@ class CompiledStep:
             self._w[0] = w
         else:
             road += 8 * k
-        status = self._step(xs, road, u, t)
+        if band is not None:
+            self._band[:] = np.concatenate(band)
+        status = self._step(xs, road, None if band is None else self._band_address, u, t)
         if status == 2:
             raise RuntimeError(f"OSQP reported an error in {self.library.name}")
         return self._u.copy(), status == 0

@@ -1,0 +1,204 @@
+"""The force an MR damper (Spencer's model) can deliver, as the MPC's constraint.
+
+With an MR damper (:class:`models.actuators.mr.MRDamperActuator`) the ideal actuator's
+range ``u ∈ −[b_min, b_max]·v`` is the wrong model: the damper cannot go below its
+off-state (0 V) force, its force depends on its internal state (the hysteresis ``z``,
+the internal displacement ``y``), and the filtered voltage ``u_f`` follows the command
+only with the rate ``η`` (``u̇_f = −η(u_f − v)``): in one sample it moves at most a
+fraction ``1 − ρ``, ``ρ = e^{−η·dt}``, of the way towards 0 V or the top voltage.
+
+**State observer.** The controller runs the damper's own model beside the car: from the
+estimate ``ẑ_{k−1} = [y, z, u_f]``, the stroke and its rate at samples ``k − 1`` and ``k``
+(a cubic Hermite stroke in between) and the command it knows the car's inverse model sent
+(the same inverse, :meth:`~models.actuators.mr.MRDamperActuator.command`, applied to the
+estimate), ``ẑ_k`` follows by ``substeps`` linearly implicit Euler steps (L-stable: the
+hysteresis is stiff) for ``[y, z]`` and the exact filter solution for ``u_f``. The
+hysteresis states contract quickly, so an estimate started at rest locks on.
+
+**The band.** For the first block (the applied force): what the inverse model can realise
+from the estimated state, the damper force at the filtered voltages reachable by the end
+of the sample, ``u_f ρ`` (command 0 V) and ``u_f ρ + v_max(1 − ρ)`` (top voltage), as car
+forces ``u = −s(F − F_rest)``. For a later block starting ``k_j`` samples on: the
+quasi-static damping between the equivalent viscous dampings (:func:`equivalent_damping`)
+at the filtered voltages reachable by then, ``u_f ρ^{k_j+1}`` and
+``u_f ρ^{k_j+1} + v_max(1 − ρ^{k_j+1})``, times the block's mean velocity.
+"""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from models.dampers.spencer import Spencer
+
+__all__ = ["equivalent_damping", "MRBand", "REFERENCE_STROKE"]
+
+#: the stroke the equivalent damping is defined on: Spencer's validation stroke
+#: (amplitude [m], frequency [Hz])
+REFERENCE_STROKE = (0.015, 2.5)
+
+
+def equivalent_damping(actuator, u_f, stroke=REFERENCE_STROKE):
+    """Equivalent viscous damping [N·s/m] of the car force of a Spencer MR damper at the
+    filtered voltage ``u_f`` [V]: the dissipated energy per cycle of a sinusoidal stroke
+    ``X sin ωt`` over ``πωX²``, in the quasi-static, saturated-hysteresis limit of the
+    model (``y`` follows, ``z = ±z_0``, ``z_0 = (A/(β+γ))^{1/n}``)::
+
+        F ≈ F_y sgn ẋ + c_v ẋ,   F_y = c1 α z_0 / (c0 + c1),   c_v = c0 c1 / (c0 + c1)
+        b_eq = s (c_v + 4 F_y / (π ω X))
+
+    with ``α, c0, c1`` at ``u_f`` and the force scale ``s``. Floats or CasADi expressions.
+    """
+    p = actuator.damper.params
+    amplitude, frequency = stroke
+    z0 = (p.A / (p.beta + p.gamma)) ** (1.0 / p.n)
+    alpha, c0, c1 = p.alpha_a + p.alpha_b * u_f, p.c0a + p.c0b * u_f, p.c1a + p.c1b * u_f
+    yield_force, viscous = c1 * alpha * z0 / (c0 + c1), c0 * c1 / (c0 + c1)
+    omega = 2.0 * math.pi * frequency
+    return actuator.force_scale * (viscous + 4.0 * yield_force / (math.pi * omega * amplitude))
+
+
+class MRBand:
+    """Observer and force band of the MR dampers of a vehicle (module docstring).
+
+    Two CasADi functions per sample, evaluated in the virtual machine through buffers
+    bound to numpy arrays (no conversion per call): ``pre`` (observer step and first-block
+    band) before the QP, ``post`` (the commands the car's inverse model sends) after it.
+
+    Parameters
+    ----------
+    vehicle, actuators, dt
+        As :meth:`controllers.mpc.MPC.start`.
+    lengths : ndarray
+        The MPC's block lengths [samples].
+    substeps : int
+        Observer steps per sample.
+
+    Raises
+    ------
+    ValueError
+        No MR damper with a voltage input, or one other than Spencer's (the band's
+        quasi-static model is Spencer's).
+    """
+
+    def __init__(self, vehicle, actuators, dt: float, lengths, substeps: int = 10):
+        self.mr = [i for i, a in enumerate(actuators)
+                   if getattr(a, "continuous", False) and a.controllable]
+        if not self.mr:
+            raise ValueError("no MR damper with a voltage input among the actuators")
+        for i in self.mr:
+            if not isinstance(actuators[i].damper, Spencer):
+                raise ValueError(f"the MPC's MR force band models Spencer's damper, not "
+                                 f"{actuators[i].damper.name}")
+        self.actuators, self.nu = actuators, vehicle.nu
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        self._reach = np.array([np.exp(-actuators[i].damper.params.eta * dt * (starts + 1.0))
+                                for i in self.mr]).T                     # (blocks, m)
+        self._v_max = np.array([actuators[i].damper.params.v_max for i in self.mr])
+        ends = np.array([[a.b_min, a.b_max] for a in actuators])
+        self._b_lo = np.tile(ends[:, 0], (len(lengths), 1))
+        self._b_hi = np.tile(ends[:, 1], (len(lengths), 1))
+        self._ends, self._cv = ends, vehicle.damper_velocity_matrix()
+        pre, post = self._functions(vehicle, actuators, dt, substeps)
+        m, nx = len(self.mr), vehicle.nx
+        self.z = np.zeros(3 * m)
+        self._x_prev, self._x, self._cmd = np.zeros(nx), np.zeros(nx), np.zeros(m)
+        self._started, self._u = np.zeros(1), np.zeros(vehicle.nu)
+        self._z_next, self._lo, self._hi, self._uf = (np.zeros(3 * m), np.zeros(m),
+                                                      np.zeros(m), np.zeros(m))
+        self._pre = self._bind(pre, (self.z, self._x_prev, self._x, self._cmd, self._started),
+                               (self._z_next, self._lo, self._hi, self._uf))
+        self._post = self._bind(post, (self._u, self._x, self.z), (self._cmd,))
+        self.reset()
+
+    @staticmethod
+    def _bind(f, args, results):
+        """``f``'s evaluation on these numpy arrays, in place (keeps them referenced)."""
+        buffer, trigger = f.buffer()
+        for i, a in enumerate(args):
+            buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(results):
+            buffer.set_res(i, memoryview(r))
+        return buffer, trigger
+
+    def _functions(self, vehicle, actuators, dt, substeps):
+        """``pre(z, x_prev, x, cmd, started) -> (z_next, first_lo, first_hi, u_f)`` and
+        ``post(u, x, z) -> cmd`` over every MR damper."""
+        m, nx = len(self.mr), vehicle.nx
+        z, x_prev, x = ca.SX.sym("z", 3 * m), ca.SX.sym("x_prev", nx), ca.SX.sym("x", nx)
+        cmd, started, u = ca.SX.sym("cmd", m), ca.SX.sym("started"), ca.SX.sym("u", vehicle.nu)
+        s0, v0 = vehicle.damper_stroke(x_prev), vehicle.damper_velocity(x_prev)
+        s1, v1 = vehicle.damper_stroke(x), vehicle.damper_velocity(x)
+        z_next, lo, hi, ufs, cmds = [], [], [], [], []
+        for j, i in enumerate(self.mr):
+            act, zj = actuators[i], z[3 * j:3 * j + 3]
+            observed = _observe(act, dt, substeps, zj, s0[i], v0[i], s1[i], v1[i], cmd[j])
+            zn = ca.if_else(started > 0, observed, zj)
+            p = act.damper.params
+            rho = math.exp(-p.eta * dt)
+            forces = [act.force(s1[i], v1[i], ca.vertcat(zn[:2], r), r)
+                      for r in (zn[2] * rho, zn[2] * rho + p.v_max * (1 - rho))]
+            z_next.append(zn)
+            lo.append(ca.fmin(*forces))
+            hi.append(ca.fmax(*forces))
+            ufs.append(zn[2])
+            cmds.append(act.command(u[i], s1[i], v1[i], zj, dt))
+        pre = ca.Function("mr_pre", [z, x_prev, x, cmd, started],
+                          [ca.vertcat(*z_next), ca.vertcat(*lo), ca.vertcat(*hi),
+                           ca.vertcat(*ufs)])
+        post = ca.Function("mr_post", [u, x, z], [ca.vertcat(*cmds)])
+        return pre, post
+
+    def reset(self) -> None:
+        """Every damper at rest (its rest state), no command sent yet."""
+        self.z[:] = np.concatenate([self.actuators[i].damper.rest_state() for i in self.mr])
+        self._started[0] = 0.0
+
+    def bounds(self, x: np.ndarray):
+        """``(first_lo, first_hi, b_lo, b_hi)`` at the measured state ``x``: the car-force
+        interval [N] of the first block per force, and the damping range [N·s/m] per block
+        and force (block-major; non-MR forces keep their actuator's range). Advances the
+        observer."""
+        self._x[:] = x
+        self._pre[1]()
+        self.z[:] = self._z_next
+        v = self._cv @ x
+        first_lo = np.minimum(-self._ends[:, 0] * v, -self._ends[:, 1] * v)
+        first_hi = np.maximum(-self._ends[:, 0] * v, -self._ends[:, 1] * v)
+        first_lo[self.mr], first_hi[self.mr] = self._lo, self._hi
+        b_lo, b_hi = self._b_lo.copy(), self._b_hi.copy()
+        for j, i in enumerate(self.mr):
+            act, reach, uf = self.actuators[i], self._reach[:, j], self._uf[j]
+            b_lo[:, i] = equivalent_damping(act, uf * reach)
+            b_hi[:, i] = equivalent_damping(act, uf * reach + self._v_max[j] * (1.0 - reach))
+        return first_lo, first_hi, b_lo.ravel(), b_hi.ravel()
+
+    def applied(self, u: np.ndarray) -> None:
+        """Record the demand ``u`` [N] sent this sample: the commands the car's inverse
+        model turns it into at the estimated state (for the next observer step)."""
+        self._u[:] = u
+        self._post[1]()
+        self._x_prev[:] = self._x
+        self._started[0] = 1.0
+
+
+def _observe(act, dt, substeps, z, s0, v0, s1, v1, cmd):
+    """``ẑ`` one sample on (module docstring): ``substeps`` linearly implicit Euler steps of
+    ``[y, z]`` along a cubic Hermite stroke, the exact filter solution for ``u_f``."""
+    p = act.damper.params
+    h = dt / substeps
+    q, xs, vs, ufs, c = (ca.SX.sym("q", 2), ca.SX.sym("xs"), ca.SX.sym("vs"), ca.SX.sym("ufs"),
+                         ca.SX.sym("c"))
+    rate = act.rate(xs, vs, ca.vertcat(q, ufs), c)[:2]
+    step = ca.Function("mr_substep", [q, xs, vs, ufs, c],
+                       [q + ca.solve(ca.SX.eye(2) - h * ca.jacobian(rate, q), h * rate)])
+    yz = z[:2]
+    for i in range(substeps):
+        r = (i + 1) / substeps  # the substep's end, as a fraction of the sample
+        stroke = ((2 * r ** 3 - 3 * r ** 2 + 1) * s0 + (r ** 3 - 2 * r ** 2 + r) * dt * v0
+                  + (-2 * r ** 3 + 3 * r ** 2) * s1 + (r ** 3 - r ** 2) * dt * v1)
+        rate_s = ((6 * r ** 2 - 6 * r) / dt * s0 + (3 * r ** 2 - 4 * r + 1) * v0
+                  + (-6 * r ** 2 + 6 * r) / dt * s1 + (3 * r ** 2 - 2 * r) * v1)
+        yz = step(yz, stroke, rate_s, cmd + (z[2] - cmd) * math.exp(-p.eta * r * dt), cmd)
+    return ca.vertcat(yz, cmd + (z[2] - cmd) * math.exp(-p.eta * dt))

@@ -1,0 +1,120 @@
+"""The MPC with an MR damper: the equivalent damping against the simulated hysteresis loop,
+the observer against the car's own inverse model, the band as the QP's constraint, the
+compiled step with the band, and the MR bound as a yardstick."""
+import numpy as np
+import pytest
+
+from controllers import FuzzyController, Passive
+from controllers.mpc import MPC, MPCSettings
+from controllers.mpc.mr_band import MRBand, equivalent_damping
+from models.actuators.ideal import SemiActiveActuator
+from models.dampers import BoucWen, Spencer
+from models.actuators.mr import MRDamperActuator
+from models.roads import ISO8608Road
+from ocp.codegen.mpc import compiled_step_factory
+from ocp.factory import make_vehicle
+from ocp.optimize.bound import clairvoyant_bound
+from ocp.optimize.mr_bound import mr_band_actuators, mr_bound
+from ocp.sim.damper import hysteresis_loop
+from ocp.sim.metrics import ride_cost_of
+from ocp.sim.simulate import simulate
+
+#: quasi-static saturated-hysteresis formula vs the simulated loop's energy per cycle:
+#: measured 0.08 % (0 V) and 0.3 % (2.25 V)
+EQUIVALENT_DAMPING_RTOL = 0.01
+
+
+@pytest.fixture(scope="module")
+def mr_car():
+    return make_vehicle("quarter-car", damper="spencer")
+
+
+class _Spy(MPC):
+    """Keeps the commands and first-block bands the MPC's observer computed."""
+
+    def start(self, *a, **k):
+        super().start(*a, **k)
+        self.seen = []
+
+    def step(self, k, x, w):
+        u = super().step(k, x, w)
+        self.seen.append((self._mr._cmd[0], self._mr._lo[0], self._mr._hi[0]))
+        return u
+
+
+@pytest.mark.parametrize("voltage", [0.0, 2.25])
+def test_equivalent_damping_is_the_hysteresis_loops_energy(mr_car, voltage):
+    act = mr_car[1][0]
+    loop = hysteresis_loop(Spencer(), voltage=voltage)
+    energy = abs(np.trapezoid(loop.force, loop.x))
+    omega, amplitude = 2 * np.pi * 2.5, 0.015
+    expected = act.force_scale * energy / (np.pi * omega * amplitude ** 2)
+    assert equivalent_damping(act, voltage) == pytest.approx(expected,
+                                                             rel=EQUIVALENT_DAMPING_RTOL)
+
+
+def test_observer_tracks_the_cars_inverse_model_and_the_band_holds(mr_car):
+    """The commands the MPC's observer predicts are the voltages the car's inverse model
+    sent: measured median 4e-5 V, 90th percentile 0.016 V — the demand sits at an edge of
+    the band on most samples, where the command is at its clip (0 or 2.25 V) and a tiny
+    state error moves it inside. The demand lies in the first-block band (a QP
+    constraint), and the delivered force too."""
+    car, acts = mr_car
+    mpc = _Spy(MPCSettings(preview=True, mr_band=True))
+    r = simulate(ISO8608Road(seed=0), car, mpc, actuators=acts, duration=1.0)
+    cmd, lo, hi = np.array(mpc.seen).T
+    err = np.abs(cmd - r.commands[:, 0])
+    assert np.median(err) < 1e-3 and np.percentile(err, 90) < 0.05
+    ud, u = r.u_demand[:, 0], r.u[:, 0]
+    assert np.all((ud >= lo - 1e-6) & (ud <= hi + 1e-6))
+    assert np.mean((u >= lo - 1.0) & (u <= hi + 1.0)) > 0.98
+    assert r.info["fallbacks"] == 0
+
+
+def test_compiled_step_with_the_band_equals_the_reference(mr_car, tmp_path):
+    car, acts = mr_car
+    s = MPCSettings(preview=True, mr_band=True)
+    road = ISO8608Road(seed=3)
+    ref = simulate(road, car, MPC(s), actuators=acts, duration=0.5)
+    u = {}
+    for name, fac in (("c", compiled_step_factory(cache_dir=tmp_path, backend="c")),
+                      ("py", None)):
+        c = MPC(s, fac)
+        c.start(car, 1e-3, acts, road.samples(1e-3, ref.t.size))
+        u[name] = np.array([c.step(k, ref.x[k], ref.road[k]) for k in range(ref.t.size)])
+    assert np.max(np.abs(u["c"] - u["py"])) <= 0.1  # N: OSQP's tolerance (tests/ocp)
+
+
+def test_the_band_is_for_spencer_and_off_by_default(mr_car):
+    car, _ = mr_car
+    bw = (MRDamperActuator(BoucWen(), 0.5),)
+    assert MPCSettings().mr_band is False
+    with pytest.raises(ValueError, match="Spencer's damper"):
+        MRBand(car, (MRDamperActuator(_VoltageBoucWen(), 0.5),), 1e-3, np.ones(5, int))
+    with pytest.raises(ValueError, match="no MR damper with a voltage input"):
+        MRBand(car, bw, 1e-3, np.ones(5, int))
+
+
+class _VoltageBoucWen(BoucWen):
+    """A Bouc-Wen damper pretending to have a voltage input."""
+
+    @property
+    def voltage_range(self):
+        return (0.0, 1.0)
+
+
+def test_mr_bound_is_the_bound_of_the_quasi_static_band_and_below_the_controllers(mr_car):
+    car, acts = mr_car
+    road, kw = ISO8608Road(seed=1), dict(duration=2.0, dt=1e-3)
+    bound = mr_bound(road, car, acts, **kw)
+    band = mr_band_actuators(acts)
+    assert isinstance(band[0], SemiActiveActuator)
+    assert band[0].b_min == pytest.approx(equivalent_damping(acts[0], 0.0))
+    assert bound.info["controller"].startswith("MR bound")
+    assert bound.objective == pytest.approx(
+        clairvoyant_bound(road, car, actuators=band, **kw).objective, rel=1e-9)
+    for c in (Passive(), FuzzyController(), MPC(MPCSettings(preview=True))):
+        r = simulate(road, car, c, actuators=acts, **kw)
+        assert bound.objective < ride_cost_of(r, bound.cost, car), c.label
+    with pytest.raises(ValueError, match="needs an MR damper"):
+        mr_bound(road, car, car.default_actuators(), **kw)
