@@ -27,12 +27,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.lqr import OutputLQR
+from controllers.mpc import MPC, MPCSettings
 from controllers.passive import Passive
 from controllers.ride_cost import RideCost
 from controllers.scheduled import ScheduledDamping
 from models._validation import check_choice, check_positive, check_positive_int
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
+from ocp.codegen.mpc import compiled_step_factory
 from ocp.integrators import get_integrator
 from ocp.optimize._ipopt import ACCEPTED, IterationProgress
 from ocp.optimize._ipopt import solve as solve_ipopt
@@ -41,16 +43,19 @@ from ocp.sim.metrics import ride_cost_of
 from ocp.sim.result import SimulationResult
 from ocp.sim.simulate import simulate
 
-__all__ = ["HESSIANS", "STARTS", "BoundError", "BoundResult", "MultiStartBound",
+__all__ = ["HESSIANS", "STARTS", "DEFAULT_STARTS", "BoundError", "BoundResult", "MultiStartBound",
            "clairvoyant_bound", "bound_from_starts", "damping_schedule", "replay"]
 
 #: choices of ``hessian``: IPOPT's ``hessian_approximation``
 HESSIANS = ("exact", "limited-memory")
 #: named starts of the NLP (``start=``); an (N, nu) array of damping is a start too
-STARTS = ("lqr", "passive", "hard", "cold")
+STARTS = ("lqr", "passive", "hard", "cold", "mpc")
+#: the starts :func:`bound_from_starts` uses by default (``"mpc"`` runs an MPC first, and
+#: predicts one road input only)
+DEFAULT_STARTS = ("lqr", "passive", "hard", "cold")
 #: the label each named start carries in ``info["warm_start"]``
 _START_LABELS = {"lqr": "clipped LQR (output weights)", "passive": "passive (b_min)",
-                 "hard": "hard (b_max)", "cold": "cold"}
+                 "hard": "hard (b_max)", "cold": "cold", "mpc": "preview MPC"}
 #: relative velocity [m/s] below which a run's damping is read as b_min
 _V_TINY = 1e-9
 
@@ -124,6 +129,10 @@ def _start_run(start, road, vehicle, actuators, cost, passive, sim):
             return None
         if start == "passive":
             return passive
+        if start == "mpc":  # the preview MPC of the same cost, its step compiled
+            mpc = MPC(MPCSettings(preview=True, cost=cost),
+                      compiled_step_factory(cache_dir=sim.get("cache_dir")))
+            return simulate(road, vehicle, mpc, actuators=actuators, **sim)
         controller = OutputLQR(cost) if start == "lqr" else \
             Passive(damping=max(a.b_max for a in actuators))
         return simulate(road, vehicle, controller, actuators=actuators, **sim)
@@ -184,10 +193,11 @@ def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,
         :func:`simulate` checks them.
     actuators : tuple of SemiActiveActuator, optional
         Bounds ``[b_min, b_max]`` per damper; default ``vehicle.default_actuators()``.
-    start : {"lqr", "passive", "hard", "cold"} or array_like (N, nu)
+    start : {"lqr", "passive", "hard", "cold", "mpc"} or array_like (N, nu)
         The NLP's start: the run of clipped LQR (:class:`OutputLQR` with ``cost``), of
-        the passive damper (``b_min``), of the hard damper (``b_max``), of a given
-        damping schedule [N·s/m] (e.g. :func:`damping_schedule` of an MPC run), or the
+        the passive damper (``b_min``), of the hard damper (``b_max``), of the preview
+        MPC of the same cost (``"mpc"``, its default settings, compiled step), of a given
+        damping schedule [N·s/m] (e.g. :func:`damping_schedule` of a run), or the
         equilibrium held still with every ``b`` mid-range (``"cold"``).
     max_iter : int
         IPOPT iteration limit.
@@ -300,8 +310,8 @@ class MultiStartBound:
         return (max(values) - min(values)) / min(values)
 
 
-def bound_from_starts(road=None, vehicle=None, *, starts=STARTS, random_starts: int = 0,
-                      seed: int = 0, **options) -> MultiStartBound:
+def bound_from_starts(road=None, vehicle=None, *, starts=DEFAULT_STARTS,
+                      random_starts: int = 0, seed: int = 0, **options) -> MultiStartBound:
     """:func:`clairvoyant_bound` from every start of ``starts`` (names of :data:`STARTS`,
     or ``label -> (N, nu)`` damping schedules in a dict) and ``random_starts`` schedules
     uniform on ``[b_min, b_max]`` (``numpy.random.default_rng(seed)``); ``options`` go to

@@ -130,6 +130,16 @@ def test_gain_fraction(qc, causal):
         gain_fraction(lqr, passive, passive, "rms_body_acc")
 
 
+def test_the_preview_mpc_start_reaches_the_same_optimum(qc):
+    """From the preview MPC's schedule (a better start than clipped LQR's) IPOPT finds the
+    same local optimum."""
+    mpc = clairvoyant_bound(ROAD, QuarterCar(), duration=DURATION, dt=DT, start="mpc")
+    assert mpc.info["warm_start"] == "preview MPC"
+    assert mpc.info["warm_start_objective"] < qc.info["warm_start_objective"]
+    assert mpc.objective <= mpc.info["warm_start_objective"]
+    assert mpc.objective == pytest.approx(qc.objective, rel=LOCAL_OPTIMA_RTOL)
+
+
 def test_cold_start_reaches_the_same_optimum(qc):
     cold = clairvoyant_bound(ROAD, QuarterCar(), duration=DURATION, dt=DT, start="cold")
     assert cold.info["warm_start"] == "cold" and cold.info["warm_start_objective"] is None
