@@ -13,11 +13,12 @@ roads sampled a chunk at a time by the batched chirp-z transform
 the GIL) with the metrics accumulated inside it; its ``info`` splits road sampling and
 runs.
 
-The peer, like for like: the SAME road samples from ``sample_roads(roads, dt, n, W)``
+The peer, like for like: the SAME road samples from ``sample_roads(chunk, dt, n, W)``
 (timed apart: the road generation both pay), then a numba ``@njit(parallel=True)``
-``prange`` over the runs of the written-out quarter-car loop with the metrics as
+``prange`` over the chunk's runs of the written-out quarter-car loop with the metrics as
 running sums (``benchmarks/_loops.py``: the peer of ``bench_controlled_loop.py`` (b)),
-on ``numba.set_num_threads(W)``; the start states ``x0 = e·w_0`` and the metrics'
+on ``numba.set_num_threads(W)``, in chunks of ``simulate_batch``'s 256 runs as ours (the
+roads of all 1 000 at once are 80 MB); the start states ``x0 = e·w_0`` and the metrics'
 finish are included in its runs. For context, what the usual FFT recipe costs for the
 roads: ``irfft`` of random-phase amplitudes on the 10 s record's own DFT grid (same PSD,
 but a different, 10 s-periodic road with ~570 harmonics in the band: not the same
@@ -57,6 +58,7 @@ from models.roads.iso8608 import displacement_psd  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
 from ocp import simulate, simulate_batch  # noqa: E402
 from ocp.integrators import get_integrator  # noqa: E402
+from ocp.sim.batch import DEFAULT_CHUNK as CHUNK  # noqa: E402
 from ocp.sim.engine import compiled_loop, run_loop  # noqa: E402
 
 DURATION, DT = 10.0, 1e-3
@@ -117,7 +119,6 @@ def main(argv=None) -> int:
         return [finish_metrics(m, n, DT) for m in MS]
 
     report = {}
-    W_all = None
     for key in args.controllers:
         name, make, kind = CONTROLLERS[key]
         ctrl = make()
@@ -130,20 +131,22 @@ def main(argv=None) -> int:
                 lambda wk=wk: simulate_batch(roads, car, ctrl, duration=DURATION, dt=DT,
                                              workers=wk))
 
-            def roads_only(wk=wk):
-                nonlocal W_all
-                W_all = sample_roads(roads, DT, n, wk)
-                return W_all
-
-            def runs_only(wk=wk):
+            def peer(wk=wk):
+                """Chunk by chunk as ours: the chunk's roads, then its runs."""
                 numba.set_num_threads(wk)
+                out, road_s, run_s = [], 0.0, 0.0
                 try:
-                    return numba_runs(kind, params, W_all)
+                    for i in range(0, len(roads), CHUNK):
+                        t0 = time.perf_counter()
+                        W = sample_roads(roads[i:i + CHUNK], DT, n, wk)
+                        t1 = time.perf_counter()
+                        out += numba_runs(kind, params, W)
+                        road_s, run_s = road_s + t1 - t0, run_s + time.perf_counter() - t1
                 finally:
                     numba.set_num_threads(max(workers))
+                return out, road_s, run_s
 
-            tasks[f"peer roads: sample_roads, {wk} thread(s)"] = roads_only
-            tasks[f"peer runs: numba prange, {wk} thread(s)"] = runs_only
+            tasks[f"peer: sample_roads + numba prange, {wk} thread(s)"] = peer
             tasks[f"context roads: FFT recipe (irfft), {wk} thread(s)"] = (
                 lambda wk=wk: fft_roads(roads, DT, n, wk))
         cpu = {k: [] for k in tasks}
@@ -160,7 +163,7 @@ def main(argv=None) -> int:
         res = interleaved({k: with_cpu(k, fn) for k, fn in tasks.items()}, args.repeats)
 
         batch = res[f"ours simulate_batch, {workers[0]} thread(s)"][2]
-        peer = res[f"peer runs: numba prange, {workers[0]} thread(s)"][2]
+        peer = res[f"peer: sample_roads + numba prange, {workers[0]} thread(s)"][2][0]
         worst = max(metric_gap(peer[b], batch.metrics(b)) for b in range(args.runs))
         log(f"{name}: spot checks against simulate() …")
         same, loop = {}, compiled_loop(car, acts, ctrl, get_integrator("zoh"), DT, 1)[0]
@@ -180,6 +183,8 @@ def main(argv=None) -> int:
                      for wk, i in infos.items()},
             "metrics_gap_numba_vs_ours": worst, "bitwise_vs_simulate": same,
             "one_thread_equals_two": same_w1,
+            "peer_split_s": {wk: res[f"peer: sample_roads + numba prange, {wk} thread(s)"][2][1:]
+                             for wk in workers},
             "mean_rms_body_acc": float(np.mean(batch.column("rms_body_acc")))}
 
     # ----------------------------------------------------------------- report
@@ -187,7 +192,8 @@ def main(argv=None) -> int:
     R = args.runs
     print(f"\n{R} runs of {DURATION:g} s (dt {DT * 1e3:g} ms, {n} samples) on ISO 8608 C, 20 m/s, "
           f"seeds 0–{R - 1}: simulate_batch vs numba prange, roads and metrics included; "
-          f"medians of {args.repeats}, interleaved")
+          f"medians of {args.repeats}, interleaved; chunks of {CHUNK}; roads/runs split: the "
+          f"last repeat")
     print("machine: " + ", ".join(f"{k} {v}" for k, v in facts.items()))
     print(f"numba JIT of the prange batch (excluded): {jit:.2f} s")
     for name, rep in report.items():
@@ -197,19 +203,17 @@ def main(argv=None) -> int:
         for wk in workers:
             ours = t[f"ours simulate_batch, {wk} thread(s)"]
             info = rep["info"][wk]
-            pr, pn = t[f"peer roads: sample_roads, {wk} thread(s)"], \
-                t[f"peer runs: numba prange, {wk} thread(s)"]
+            key = f"peer: sample_roads + numba prange, {wk} thread(s)"
+            tp, (pr, pn) = t[key], rep["peer_split_s"][wk]
             fft = t[f"context roads: FFT recipe (irfft), {wk} thread(s)"]
             c_ours = c[f"ours simulate_batch, {wk} thread(s)"]
-            c_peer = c[f"peer roads: sample_roads, {wk} thread(s)"] + \
-                c[f"peer runs: numba prange, {wk} thread(s)"]
+            c_peer = c[key]
             rows.append((f"ours simulate_batch, {wk} thread(s)", f"{ours:.3f}",
                          f"{ours / R * 1e3:.3f}", f"{info['road_seconds']:.3f}",
-                         f"{info['run_seconds']:.3f}", f"{c_ours:.2f}",
-                         f"{ours / (pr + pn):.2f}"))
-            rows.append((f"numba: sample_roads + prange, {wk} thread(s)", f"{pr + pn:.3f}",
-                         f"{(pr + pn) / R * 1e3:.3f}", f"{pr:.3f}", f"{pn:.3f}",
-                         f"{c_peer:.2f}", "1"))
+                         f"{info['run_seconds']:.3f}", f"{c_ours:.2f}", f"{ours / tp:.2f}"))
+            rows.append((f"numba: sample_roads + prange, {wk} thread(s)", f"{tp:.3f}",
+                         f"{tp / R * 1e3:.3f}", f"{pr:.3f}", f"{pn:.3f}", f"{c_peer:.2f}",
+                         "1"))
             rows.append((f"  context: FFT-recipe roads, {wk} thread(s)", f"{fft:.3f}",
                          f"{fft / R * 1e3:.3f}", f"{fft:.3f}", "",
                          f"{c[f'context roads: FFT recipe (irfft), {wk} thread(s)']:.2f}", ""))

@@ -7,7 +7,7 @@ is the whole damper),
 continuous skyhook, ISO 8608 class C at 20 m/s (seed 0), ``--duration`` s (default 2) at
 dt = 1 ms. Our run: ``simulate`` with its defaults — Rodas4 in 10 substeps of 0.1 ms per
 sample, the controller, the inverse model (command voltage), the car and the damper
-states all in one compiled whole-horizon function.
+states all in one generated C loop (``ocp.sim.engine``).
 
 Reference: the run's recorded voltages held over each sample and integrated by
 ``ocp.sim.reference.scipy_replay`` with scipy's Radau at rtol 1e-11, atol 1e-13 (compiled
@@ -23,8 +23,9 @@ again. Note the replay does LESS than our run: it is handed the voltages, ours c
 them (controller + inverse model) inside the loop.
 
 Timed (``time.perf_counter``, medians of ``--repeats``): ``simulate`` end to end (warm
-cache), and its compiled call alone (``info["run_seconds"]``); throughput = samples
-(and integrator steps) per second of the compiled call. ratio = scipy time / ours.
+cache), and its loop alone (``info["run_seconds"]``: the ``run_loop`` call); throughput =
+samples (and integrator steps) per second of the loop. ratio = scipy time / ours.
+``bench_mr_loop.py`` puts the same loop beside a hand-written numba Rodas4 loop.
 
 Run: ``python benchmarks/bench_mr_car.py [--duration T] [--repeats N] [--scipy-repeats M]
 [--json FILE]`` (about 1.5 min on 2 cores at T = 2 s). Writes nothing except the optional
@@ -113,7 +114,7 @@ def main(argv=None) -> int:
           f"dt 1 ms ({n} samples, {m} Rodas4 substeps each)")
     print(f"# machine: {facts['cpu']}, {facts['cpus_usable']} usable cores, load "
           f"{facts['load_average']}, {facts['compiler']}")
-    print(f"ours: simulate() median {t_sim * 1e3:.1f} ms, compiled call median "
+    print(f"ours: simulate() median {t_sim * 1e3:.1f} ms, its loop (run_loop) median "
           f"{t_call * 1e3:.1f} ms = {n / t_call / 1e3:.0f} k samples/s, "
           f"{n * m / t_call / 1e6:.2f} M integrator steps/s")
     print(f"ours vs scipy Radau rtol 1e-11 (replay {ref.seconds:.1f} s): state error "
@@ -127,7 +128,7 @@ def main(argv=None) -> int:
     if matched is not None:
         print(f"\nLSODA at matched accuracy (rtol {matched:.1e}): median {t_lsoda:.2f} s over "
               f"{n_scipy} run(s) = {t_lsoda / t_sim:.0f}x our simulate(), "
-              f"{t_lsoda / t_call:.0f}x our compiled call")
+              f"{t_lsoda / t_call:.0f}x our loop")
     if args.json:
         write_json(args.json, {"machine": facts, "duration": args.duration, "samples": n,
                                "substeps": m,
