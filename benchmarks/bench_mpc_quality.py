@@ -4,8 +4,8 @@
 0–4), ``--duration`` s (default 10) at dt = 1 ms, ``RideCost()``. Controllers, as the CLI
 names them (``ocp.factory.CONTROLLERS``): ``lqr-output`` (clipped LQR of the ride cost),
 ``fuzzy`` (FLC), ``lqr-h2`` (clipped H2 design with the ISO shaping filter), ``mpc`` (no
-preview, ISO road model, N = 500 in 25 blocks, compiled step) and ``mpc-preview`` (the
-same with the road previewed).
+preview, ISO road model, N = 500 in 25 blocks) and ``mpc-preview`` (the same with the road
+previewed).
 
 **The bound** (``ocp.bound_from_starts``, IPOPT, dt = 1 ms): from clipped LQR, passive,
 hard, the preview MPC's damping schedule (``damping_schedule``) and ``--random-starts``

@@ -15,7 +15,6 @@ from controllers.skyhook import Groundhook, Hybrid, Skyhook
 from models.actuators import CAR_DAMPERS, MR_DAMPERS, car_damper, car_parameter_defaults
 from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import FullCar, HalfCar, QuarterCar, QuarterCarSeat
-from ocp.codegen.mpc import compiled_step_factory
 
 __all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "make_vehicle",
            "make_road", "make_controller", "parse_overrides"]
@@ -41,11 +40,9 @@ CONTROLLERS = {
     "lqr-wk": lambda actuators: OutputLQR(weighting="Wk"),
     "fuzzy": lambda actuators: FuzzyController(),
     "lqr-h2": lambda actuators: H2Controller(),
-    # the MPC's step compiled (OSQP's code generation); without preview the road is
-    # predicted by the ISO 8608 shaping filter (at 20 m/s)
-    "mpc": lambda actuators: MPC(MPCSettings(road_model=ISORoadModel()),
-                                 compiled_step_factory()),
-    "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True), compiled_step_factory()),
+    # without preview the road is predicted by the ISO 8608 shaping filter (at 20 m/s)
+    "mpc": lambda actuators: MPC(MPCSettings(road_model=ISORoadModel())),
+    "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True)),
 }
 
 

@@ -10,7 +10,7 @@ start by ``step_factory(problem, osqp_settings, refinements, road)`` (``road``: 
 samples padded by the horizon with the last one, with preview; else ``None``): by default
 :class:`~controllers.mpc.osqp_step.OSQPStep` (OSQP's Python interface, the reference);
 :func:`ocp.codegen.mpc.compiled_step_factory` makes the same step as compiled C (OSQP's
-code generation), which ``ocp.factory`` injects — controllers never import ``ocp``.
+code generation), for a caller in ``ocp`` to inject — controllers never import ``ocp``.
 
 **MR dampers.** With an MR damper (Spencer's, with a voltage input) the constraints are its
 force band (:mod:`controllers.mpc.mr_band`): the first block's from the damper's observed
