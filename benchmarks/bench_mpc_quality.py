@@ -3,9 +3,9 @@
 **Scenario.** Thesis quarter car, ISO 8608 class C at 20 m/s, seeds ``--seeds`` (default
 0–4), ``--duration`` s (default 10) at dt = 1 ms, ``RideCost()``. Controllers, as the CLI
 names them (``ocp.factory.CONTROLLERS``): ``lqr-output`` (clipped LQR of the ride cost),
-``fuzzy`` (FLC), ``lqr-h2`` (clipped H2 design with the ISO shaping filter), ``mpc`` (no
-preview, ISO road model, N = 500 in 25 blocks) and ``mpc-preview`` (the same with the road
-previewed).
+``fuzzy`` (FLC), ``mpc`` (no preview, ISO road model, N = 500 in 25 blocks) and
+``mpc-preview`` (the same with the road previewed); and ``H2Controller()`` (clipped H2
+design with the ISO shaping filter).
 
 **The bound** (``ocp.bound_from_starts``, IPOPT, dt = 1 ms): from clipped LQR, passive,
 hard, the preview MPC's damping schedule (``damping_schedule``) and ``--random-starts``
@@ -34,6 +34,7 @@ import numpy as np  # noqa: E402
 
 from _common import log, machine_facts, table, write_json  # noqa: E402
 from controllers import Passive  # noqa: E402
+from controllers.h2 import H2Controller  # noqa: E402
 from controllers.ride_cost import RideCost  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
@@ -62,7 +63,8 @@ def main(argv=None) -> int:
         log(f"seed {seed}: controllers")
         runs = {"passive": simulate(road, car, Passive(), duration=args.duration, dt=DT)}
         for key in NAMES:
-            runs[key] = simulate(road, car, CONTROLLERS[key](acts), duration=args.duration, dt=DT)
+            controller = H2Controller() if key == "lqr-h2" else CONTROLLERS[key](acts)
+            runs[key] = simulate(road, car, controller, duration=args.duration, dt=DT)
         log(f"seed {seed}: bound from {4 + args.random_starts} starts")
         starts = {"lqr": "lqr", "passive": "passive", "hard": "hard",
                   "preview MPC": damping_schedule(runs["mpc-preview"], car, acts)}

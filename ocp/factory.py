@@ -6,7 +6,6 @@ from dataclasses import replace
 
 from controllers.add import ADD, SHADD
 from controllers.fuzzy import FuzzyController
-from controllers.h2 import H2Controller
 from controllers.lqr import LQR, OutputLQR
 from controllers.mpc import MPC, MPCSettings
 from controllers.passive import Passive
@@ -39,7 +38,6 @@ CONTROLLERS = {
     "lqr-output": lambda actuators: OutputLQR(),
     "lqr-wk": lambda actuators: OutputLQR(weighting="Wk"),
     "fuzzy": lambda actuators: FuzzyController(),
-    "lqr-h2": lambda actuators: H2Controller(),
     # without preview the road is predicted by the ISO 8608 shaping filter (at 20 m/s)
     "mpc": lambda actuators: MPC(MPCSettings(road_model=ISORoadModel())),
     "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True)),
