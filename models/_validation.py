@@ -126,9 +126,17 @@ def format_bytes(n: float) -> str:
         n /= 1024
 
 
+#: below this many bytes a run is not checked (any machine has it; reading the available
+#: memory costs more than such a run)
+SMALL_ALLOCATION = 4 * 2 ** 20
+
+
 def check_memory(what: str, needed: float, advice: str = "") -> None:
     """Raise ``ValueError`` (one line: how much ``what`` needs, how much there is) if
-    ``needed`` bytes exceed :func:`available_memory`; do nothing where it is unknown."""
+    ``needed`` bytes exceed :func:`available_memory`; do nothing where it is unknown or the
+    need is below :data:`SMALL_ALLOCATION`."""
+    if needed < SMALL_ALLOCATION:
+        return
     available = available_memory()
     if available is not None and needed > available:
         raise ValueError(f"{what} needs about {format_bytes(needed)} of memory, but only "

@@ -49,7 +49,11 @@ __all__ = ["Build", "BuildError", "build", "build_cached", "compile_cached", "ge
            "cache_directory", "find_compiler", "DEFAULT_FLAGS", "CACHE_ENV"]
 
 CACHE_ENV = "SEMIACTIVE_CACHE"
-DEFAULT_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
+#: IEEE semantics kept (no contraction, no fast math: the VM's results bit for bit);
+#: ``-fno-semantic-interposition`` lets the compiler inline the generated helpers
+#: (``casadi_fmin`` …) that a shared library would otherwise call through the PLT
+DEFAULT_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math",
+                 "-fno-semantic-interposition")
 _COMPILERS = ("cc", "gcc", "clang")
 
 

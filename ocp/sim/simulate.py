@@ -123,8 +123,9 @@ def simulate(road=None, vehicle=None, controller=None, *, duration: float = 10.0
                           dict(backend=backend, cache_dir=cache_dir, compiler=compiler,
                                progress=progress), progress)
 
-    bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1) & np.isfinite(u).all(axis=1))
-    if bad.any():
+    if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(u).all()):
+        bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
+                & np.isfinite(u).all(axis=1))
         k = int(np.argmax(bad))
         raise SimulationError(f"the simulation produced non-finite values from t = {k * dt:g} s "
                               f"({controller.label}, {road.describe()}, dt = {dt:g} s)")
