@@ -73,6 +73,10 @@ class Controller(ABC):
         """Name shown in tables and figure legends."""
         return self.name
 
+    def refusal(self, vehicle) -> str | None:
+        """Why this controller cannot run on ``vehicle``, or ``None`` when it can."""
+        return None
+
     @abstractmethod
     def law(self, vehicle, dt: float, actuators: tuple) -> ControlLaw:
         """The control law for ``vehicle`` sampled every ``dt`` seconds.
@@ -90,6 +94,10 @@ class NumericController(ABC):
     @property
     def label(self) -> str:
         return self.name
+
+    def refusal(self, vehicle) -> str | None:
+        """Why this controller cannot run on ``vehicle``, or ``None`` when it can."""
+        return None
 
     @abstractmethod
     def start(self, vehicle, dt: float, actuators: tuple, road_samples: np.ndarray) -> None:

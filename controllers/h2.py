@@ -8,13 +8,14 @@ one per road input (wheel track), ``ξ = [x; w]``::
 
 with ``ξ_w`` white noise. On a car with several wheels each track is modelled as its own
 ISO process, independent of the others (the rear track is in fact the front one delayed:
-a causal design without preview cannot use that). The law ``u* = −K ξ = −K_x x − K_w w`` minimises the expected
-ride cost rate ``E[zᵀWz + uᵀRu]`` of :class:`~controllers.ride_cost.RideCost` (the H2 norm
-from ``ξ_w`` to the weighted outputs): ``K`` from the Riccati equation of the augmented
-plant (its road mode is uncontrollable but stable, ``a > 0``), with the cross term
-``N = [Cz, Ez]ᵀ W Dz``. The optimal rate is ``q σ² P_ww`` for noise of intensity ``q``
-(one-sided PSD 1: ``q = 1/2``) on one track, :meth:`H2Controller.cost_rate`. As ``a → 0`` the gain tends
-to :class:`~controllers.lqr.OutputLQR`'s on the deviation from the road equilibrium,
+a causal design without preview cannot use that). The law ``u* = −K ξ = −K_x x − K_w w``
+minimises the expected ride cost rate ``E[zᵀWz + uᵀRu]`` of
+:class:`~controllers.ride_cost.RideCost` (the H2 norm from ``ξ_w`` to the weighted outputs):
+``K`` from the Riccati equation of the augmented plant (its road mode is uncontrollable but
+stable, ``a > 0``), with the cross term ``N = [Cz, Ez]ᵀ W Dz``. The optimal rate is
+``q σ² P_ww`` for noise of intensity ``q`` (one-sided PSD 1: ``q = 1/2``) on one track,
+:meth:`H2Controller.cost_rate`. As ``a → 0`` the gain tends to
+:class:`~controllers.lqr.OutputLQR`'s on the deviation from the road equilibrium,
 ``K_w → −K_x E`` (``E = −A⁻¹L``). Clipped by the actuator, like every ideal-force law.
 """
 from __future__ import annotations

@@ -108,6 +108,13 @@ class LQR(Controller):
         parts += ["road-relative"] if self.feedback == "relative" else []
         return f"LQR ({', '.join(parts)})" if parts else "LQR"
 
+    def refusal(self, vehicle) -> str | None:
+        try:
+            self.weights(vehicle)
+        except ValueError as error:
+            return str(error)
+        return None
+
     def weights(self, vehicle):
         """``(Q, R)`` for ``vehicle`` as matrices."""
         if (self.q is None or self.r is None) and vehicle.nx not in THESIS_WEIGHTS:

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 from controllers.add import ADD, SHADD
 from controllers.fuzzy import FuzzyController
+from controllers.h2 import H2Controller
 from controllers.lqr import LQR, OutputLQR
 from controllers.mpc import MPC, MPCSettings
 from controllers.passive import Passive
@@ -14,6 +15,7 @@ from controllers.skyhook import Groundhook, Hybrid, Skyhook
 from models.actuators import CAR_DAMPERS, MR_DAMPERS, car_damper, car_parameter_defaults
 from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import FullCar, HalfCar, QuarterCar, QuarterCarSeat
+from ocp.codegen.mpc import compiled_step_factory
 
 __all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "make_vehicle",
            "make_road", "make_controller", "parse_overrides"]
@@ -38,9 +40,12 @@ CONTROLLERS = {
     "lqr-output": lambda actuators: OutputLQR(),
     "lqr-wk": lambda actuators: OutputLQR(weighting="Wk"),
     "fuzzy": lambda actuators: FuzzyController(),
-    # without preview the road is predicted by the ISO 8608 shaping filter (at 20 m/s)
-    "mpc": lambda actuators: MPC(MPCSettings(road_model=ISORoadModel())),
-    "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True)),
+    "lqr-h2": lambda actuators: H2Controller(),
+    # the MPCs run their compiled step (ocp.codegen.mpc); without preview the road is
+    # predicted by the ISO 8608 shaping filter (at 20 m/s)
+    "mpc": lambda actuators: MPC(MPCSettings(road_model=ISORoadModel()),
+                                 compiled_step_factory()),
+    "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True), compiled_step_factory()),
 }
 
 
@@ -121,9 +126,9 @@ def make_controller(name: str, vehicle, actuators, *, horizon: int | None = None
     except KeyError:
         raise ValueError(f"unknown controller {name!r}; "
                          f"choose from {', '.join(CONTROLLERS)}") from None
-    if isinstance(controller, MPC) and vehicle.nw > 1:
-        raise ValueError(f"the MPC predicts one road input (the quarter car, the seat model); "
-                         f"{vehicle.name} has {vehicle.nw}")
+    reason = controller.refusal(vehicle)
+    if reason:
+        raise ValueError(reason)
     if horizon is None and not preview:
         return controller
     if not isinstance(controller, MPC):
@@ -131,4 +136,4 @@ def make_controller(name: str, vehicle, actuators, *, horizon: int | None = None
     changes = {"preview": True} if preview else {}
     if horizon is not None:
         changes["horizon"] = horizon
-    return MPC(replace(controller.settings, **changes))
+    return MPC(replace(controller.settings, **changes), controller.step_factory)

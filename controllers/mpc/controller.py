@@ -40,6 +40,10 @@ from models._validation import check_memory
 __all__ = ["MPC"]
 
 
+#: the longest prediction [s] accepted
+MAX_PREDICTION = 10.0
+
+
 class MPC(NumericController):
     """Semi-active MPC stepped by the simulator (stepping mode).
 
@@ -100,8 +104,22 @@ class MPC(NumericController):
         nxa = self.prediction_model(vehicle, dt).nx
         return problem_bytes(s.horizon, s.blocks * vehicle.nu, nxa, nw)
 
+    def refusal(self, vehicle) -> str | None:
+        if vehicle.nw != 1:
+            return (f"the MPC predicts one road input (the quarter car, the seat model); "
+                    f"{vehicle.name} has {vehicle.nw}")
+        return None
+
     def start(self, vehicle, dt: float, actuators: tuple, road_samples: np.ndarray) -> None:
         s, cost = self.settings, self.settings.cost
+        reason = self.refusal(vehicle)
+        if reason:
+            raise ValueError(reason)
+        if s.horizon * dt > MAX_PREDICTION:
+            raise ValueError(f"{self.label} predicts {s.horizon * dt:g} s at dt = {dt:g} s; "
+                             f"at most {MAX_PREDICTION:g} s (twelve periods of the 1.2 Hz body "
+                             f"mode: a longer prediction changes nothing and only costs "
+                             f"time): use a horizon <= {int(MAX_PREDICTION / dt)}")
         check_memory(f"{self.label}'s condensed QP", self.memory_bytes(vehicle, dt),
                      "use fewer blocks or a shorter horizon")
         model = self.prediction_model(vehicle, dt)

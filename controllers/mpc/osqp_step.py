@@ -11,8 +11,8 @@ and the previous plan ``U⁻``:
    plan; unless the plan meets the bounds of its own velocities (to ``tol``), solve again
    with them (at most ``refinements`` times); always feasible (a box);
 4. the applied force is the first block's, ``u = unit_0·U_0`` [N], clipped into its bounds
-   (exact: the measured velocity's; OSQP's ``x`` meets them only to its tolerance); if OSQP does not report
-   *solved* (or hits ``max_iter``), the fallback LQR of the same cost,
+   (exact: the measured velocity's; OSQP's ``x`` meets them only to its tolerance); if OSQP
+   does not report *solved* (or hits ``max_iter``), the fallback LQR of the same cost,
    ``u = −K_f d``, and the plan restarts from zero.
 
 :func:`osqp_settings` are OSQP's settings for both this step and the compiled one

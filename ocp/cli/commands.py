@@ -7,7 +7,8 @@ import sys
 import time
 
 from ocp.export.c99 import export_c
-from ocp.factory import DAMPERS, make_controller, make_road, make_vehicle, parse_overrides
+from ocp.factory import (CONTROLLERS, DAMPERS, make_controller, make_road, make_vehicle,
+                         parse_overrides)
 from ocp.optimize.bound import clairvoyant_bound
 from ocp.optimize.identify import identify_csv
 from ocp.plots import (plot_comparison, plot_hysteresis, plot_pareto, plot_reproduction,
@@ -101,13 +102,22 @@ def _bound_of(vehicle, actuators, road, options, progress: bool):
 
 def _compare(args, step: Step) -> None:
     vehicle, actuators, road, options = _scenario(args)
-    names = ["passive"] + [n for n in args.controllers if n != "passive"]
-    controllers = [make_controller(n, vehicle, actuators) for n in names]
+    chosen = args.controllers or list(CONTROLLERS)
+    names = ["passive"] + [n for n in chosen if n != "passive"]
+    skipped = {}
+    if args.controllers is None:  # all that apply; a controller the user names must run
+        for name in names:
+            reason = CONTROLLERS[name](actuators).refusal(vehicle)
+            if reason:
+                skipped[name] = reason
+    controllers = [make_controller(n, vehicle, actuators) for n in names if n not in skipped]
     results = compare(controllers, road, vehicle, actuators=actuators,
                       progress=not args.json, **options)
     mr = [a.label for a in actuators if a.continuous]
+    no_bound = ("it is posed for the ideal actuator" if mr
+                else "it is posed for one road input" if vehicle.nw > 1 else None)
     step.now = "solving the clairvoyant bound"
-    bound = (None if args.no_bound or mr
+    bound = (None if args.no_bound or no_bound
              else _bound_of(vehicle, actuators, road, options, progress=not args.json))
     step.now = "writing the results"
     plot_path = args.plot or DEFAULT_COMPARE_PLOT
@@ -119,8 +129,12 @@ def _compare(args, step: Step) -> None:
     print(f"{road.describe()}, {vehicle.name}, {args.duration:g} s at dt = {args.dt:g} s"
           + (f", {', '.join(mr)}" if mr else "") + "\n")
     print(comparison_table(results, bound=bound))
-    if mr and not args.no_bound:
-        print("\n(no clairvoyant bound: it is posed for the ideal actuator)")
+    if skipped:
+        print()
+    for name, reason in skipped.items():
+        print(f"(not run: {name}: {reason})")
+    if no_bound and not args.no_bound:
+        print(f"\n(no clairvoyant bound: {no_bound})")
     print(f"\nfigure written to {plot_path}")
 
 

@@ -72,13 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="simulate one controller on one road")
     _scenario_args(sim)
     sim.add_argument("--controller", default="passive", choices=list(CONTROLLERS))
-    sim.add_argument("--horizon", type=int, help="MPC horizon [samples] (default 20)")
+    sim.add_argument("--horizon", type=int,
+                     help="MPC horizon [samples] (default 500, in 25 blocks)")
     sim.add_argument("--preview", action="store_true", help="MPC with road preview")
     sim.add_argument("--out", metavar="FILE.csv", help="save the time series as CSV")
     cmp_ = sub.add_parser("compare", help="all controllers on one road: table and figure")
     _scenario_args(cmp_)
     cmp_.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS),
-                      default=list(CONTROLLERS), help="default: all")
+                      help="default: every controller that runs on the vehicle")
     cmp_.add_argument("--no-bound", action="store_true",
                       help="skip the clairvoyant bound (an IPOPT solve of the whole road)")
     cmp_.set_defaults(plot=None)

@@ -165,6 +165,9 @@ def _check_options(cost, hessian, max_iter, tol, actuators, vehicle):
     if not isinstance(tol, (int, float)) or isinstance(tol, bool):
         raise ValueError(f"tol must be a positive number, got {tol!r}")
     check_positive("tol", tol)
+    if vehicle.nw != 1:
+        raise ValueError(f"the clairvoyant bound is posed for one road input (the quarter car, "
+                         f"the seat model); {vehicle.name} has {vehicle.nw}")
     reason = get_integrator("zoh").supports(vehicle)
     if reason:
         raise ValueError(f"the bound needs the exact discretisation: {reason}")

@@ -71,7 +71,7 @@ def _weights(design, vehicle, A, B):
 SEMI_ACTIVE_LAWS = ("passive", "passive-hard", "skyhook", "groundhook", "add", "sh-add",
                     "mpc", "mpc-preview")
 IDEAL_FORCE_LAWS = ("skyhook-continuous", "groundhook-continuous", "hybrid", "lqr",
-                    "lqr-output", "lqr-wk", "fuzzy")
+                    "lqr-output", "lqr-wk", "lqr-h2", "fuzzy")
 #: the MPC's QP is solved to OSQP's eps = 1e-4 in kN (absolute and relative): its planned
 #: force may leave the dissipative interval by that much
 MPC_FORCE_ATOL = 1.0  # N

@@ -58,10 +58,24 @@ def test_compare_prints_table_and_writes_figure(capsys, tmp_path):
     png = tmp_path / "cmp.png"
     code, out, _ = _run(capsys, "compare", "--duration", "2", "--plot", str(png))
     assert code == 0
-    for label in ("passive", "passive (b = 4000", "fuzzy", "MPC (N = 20)", "MPC (N = 20, preview)",
-                  "clairvoyant bound", "gain/bound (cost)"):
+    for label in ("passive", "passive (b = 4000", "fuzzy", "MPC (N = 500, 25 blocks, ISO road)",
+                  "MPC (N = 500, 25 blocks, preview)", "clairvoyant bound", "gain/bound (cost)"):
         assert label in out
     assert png.stat().st_size > 10_000
+
+
+def test_compare_on_a_half_car_runs_what_applies_and_says_what_not(capsys, tmp_path):
+    code, out, _ = _run(capsys, "compare", "--vehicle", "half-car", "--duration", "1",
+                        "--plot", str(tmp_path / "cmp.png"))
+    assert code == 0
+    assert "LQR (H2, ISO road model)" in out and "fuzzy" in out
+    for name in ("lqr", "mpc", "mpc-preview"):
+        assert f"(not run: {name}: " in out
+    assert "(no clairvoyant bound: it is posed for one road input)" in out
+    # a controller the user names must run: refused with the reason, exit 2
+    code, _, err = _run(capsys, "compare", "--vehicle", "half-car", "--controllers", "mpc",
+                        "--duration", "1", "--plot", str(tmp_path / "cmp2.png"))
+    assert code == 2 and "half_car has 2" in err
 
 
 def test_bound_json_has_the_simulate_keys(capsys):
@@ -77,7 +91,7 @@ def test_simulate_mpc_with_horizon_and_preview(capsys):
                         "--preview", "--duration", "1", "--json")
     assert code == 0
     data = json.loads(out)
-    assert data["controller"] == "MPC (N = 10, preview)" and data["fallbacks"] == 0
+    assert data["controller"] == "MPC (N = 10, preview, ISO road)" and data["fallbacks"] == 0
 
 
 @pytest.mark.parametrize("argv, match", [

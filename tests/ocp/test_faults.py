@@ -57,17 +57,19 @@ def _one_error_line(err: str, prefix: str = "semiactive: error:") -> str:
     (["--duration", "1e9"], ["1,000,000,000,000 samples", "1e+09 s", "TiB", "available",
                              "shorten the run"]),
     (["--dt", "1e-9"], ["10,000,000,000 samples", "dt = 1e-09 s", "available"]),
-    (["--controller", "mpc", "--horizon", "100000"], ["MPC (N = 100000)", "TiB",
-                                                      "shorten the horizon"]),
+    (["--controller", "mpc", "--horizon", "100000"], ["MPC (N = 100000", "predicts 100 s",
+                                                      "use a horizon <= 10000"]),
 ])
 def test_cli_refuses_a_run_too_large_for_memory(capsys, argv, words):
     """Before: a numpy MemoryError traceback (7.28 TiB for t, 298 GiB for the MPC's Su) or
-    the OOM killer; now one line saying what is needed and what is available, at once."""
+    the OOM killer; now one line saying what is needed and what is available, at once (the
+    blocked MPC's memory grows only linearly with its horizon: a 100 s prediction is refused
+    for its length, before anything is built)."""
     start = time.perf_counter()
     code, _, err = _run(capsys, "simulate", *argv)
     assert code == 2
     line = _one_error_line(err)
-    assert "memory" in line
+    assert "memory" in line or "predicts" in line
     for word in words:
         assert word in line
     assert time.perf_counter() - start < 10.0  # refused, not attempted
@@ -96,11 +98,11 @@ def test_the_memory_limit_is_the_available_memory(monkeypatch, tmp_path):
 def test_the_mpc_refuses_a_horizon_too_large_for_memory_before_allocating():
     """MPC.start on its own (Python API) refuses too: before, it tried to allocate 298 GiB."""
     car = QuarterCar()
-    mpc = MPC(MPCSettings(horizon=100_000))
-    assert mpc.memory_bytes(car, 1e-3) > 1e12  # grows with the horizon squared
+    mpc = MPC(MPCSettings(horizon=100_000, blocks=100_000))  # unblocked: 10 s at 0.1 ms
+    assert mpc.memory_bytes(car, 1e-4) > 5e11  # grows with the decisions squared
     with pytest.raises(ValueError, match=r"MPC \(N = 100000\)'s condensed QP needs about "
-                                         r"[\d.]+ TiB.*shorten the horizon"):
-        mpc.start(car, 1e-3, car.default_actuators(), np.zeros(10))
+                                         r"[\d.]+ GiB.*shorter horizon"):
+        mpc.start(car, 1e-4, car.default_actuators(), np.zeros(10))
 
 
 def test_memory_estimate_covers_the_measured_run():

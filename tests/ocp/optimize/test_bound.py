@@ -7,7 +7,7 @@ from controllers import OutputLQR, Passive, Skyhook
 from controllers.ride_cost import RideCost
 from models.actuators.ideal import SemiActiveActuator
 from models.roads import ISO8608Road
-from models.vehicles import QuarterCar, QuarterCarSeat
+from models.vehicles import HalfCar, QuarterCar, QuarterCarSeat
 from controllers.scheduled import ScheduledDamping
 from ocp.optimize.bound import BoundError, BoundResult, bound_from_starts, clairvoyant_bound, replay
 from ocp.sim.metrics import ride_cost_of
@@ -184,6 +184,12 @@ def test_bad_input_is_rejected(kwargs, match):
     opts = dict(duration=1.0, dt=DT) | kwargs
     with pytest.raises(ValueError, match=match):
         clairvoyant_bound(ROAD, QuarterCar(), **opts)
+
+
+def test_a_car_with_several_road_inputs_is_refused():
+    """Before: a numpy shape error deep in the transcription; now the reason, at once."""
+    with pytest.raises(ValueError, match="one road input.*half_car has 2"):
+        clairvoyant_bound(ROAD, HalfCar(), duration=1.0, dt=DT)
 
 
 def test_ipopt_failure_raises_instead_of_returning():
