@@ -30,7 +30,6 @@ sys.dont_write_bytecode = True  # write nothing into the checkout (no __pycache_
 import argparse  # noqa: E402
 import time  # noqa: E402
 
-import numpy as np  # noqa: E402
 
 from _common import log, machine_facts, table, write_json  # noqa: E402
 from controllers import Passive  # noqa: E402

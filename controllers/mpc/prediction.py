@@ -200,7 +200,7 @@ def terminal_weight(model: PredictionModel, W, R, decay: float | None = None):
     m = model
     nx = m.nx
     if decay is None:
-        phi, bd, cz, ez = m.phi, m.bd, m.cz, None
+        phi, bd, cz = m.phi, m.bd, m.cz
     else:
         phi = np.block([[m.phi, m.l0 + decay * m.l1], [np.zeros((1, nx)), np.full((1, 1), decay)]])
         bd, cz = np.vstack([m.bd, np.zeros((1, m.nu))]), np.hstack([m.cz, m.ez])
