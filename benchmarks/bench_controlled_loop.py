@@ -118,11 +118,9 @@ def breakdown(car, acts, ctrl, repeats: int, seeds) -> dict:
     rec0 = run_loop(loop, x00, w0)
     info = {"vehicle": car.name}
 
-    def finite():  # simulate's check of the record, as it is written there
-        x, y, u = rec0.x, rec0.y, rec0.u
-        bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
-                & np.isfinite(u).all(axis=1))
-        return bad.any()
+    def finite():  # simulate's check of the record, as it is written there (the bad row
+        x, y, u = rec0.x, rec0.y, rec0.u  # is looked for only on failure)
+        return np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(u).all()
 
     def result():
         return SimulationResult.of_run(car, acts, t=np.arange(n) * DT, x=rec0.x,
@@ -143,7 +141,7 @@ def breakdown(car, acts, ctrl, repeats: int, seeds) -> dict:
             car, acts, ctrl, scheme, DT, 1),
         "x0 = equilibrium(w_0)": lambda: car.equilibrium(w0[0]),
         "run_loop (metrics in the loop)": lambda: run_loop(loop, x00, w0),
-        "finite check of x, y, u (per row)": finite,
+        "finite check of x, y, u": finite,
         "SimulationResult.of_run": result,
     }
     return {k: v[0] for k, v in interleaved(tasks, repeats, collect=False).items()}

@@ -5,7 +5,7 @@ Scenario (``--vehicle quarter-car``, the default): continuous skyhook with ``c_s
 {1000, 1750, 2500, 3250, 4000} N·s/m × ISO 8608 classes A–E at 20 m/s × seeds 0–399 =
 10 000 runs of 10 s at dt = 1 ms (harmonic roads, 2 000 cosines), every run's metrics in
 one table (``ocp.studies.run_sweep``), tasks of 256 runs. ``--seeds 40 --vehicle
-full-car`` makes it the 1 000 full-car runs once that vehicle exists.
+full-car`` makes it 1 000 full-car runs.
 
 Timed, medians of ``--repeats`` interleaved (so a burst of load from other users of the
 machine hits them alike):
