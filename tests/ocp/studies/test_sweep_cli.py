@@ -82,6 +82,13 @@ def test_parts_of_another_sweep_exit_2(capsys, tmp_path):
     assert code == 2 and "holds the parts of another sweep" in err
 
 
+def _ctrl_c_as_a_terminal_has_it():
+    """SIGINT back to its default in the child: a shell that starts the suite in the
+    background (``pytest &``, as CI may) leaves it ignored, and Python then installs no
+    KeyboardInterrupt handler in what it starts."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("backend", ["local", "dask"])
 def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, backend):
     """A sweep of 180 tasks interrupted by SIGINT once its first parts are kept — sent to
@@ -93,7 +100,8 @@ def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, back
     out = tmp_path / "r.parquet"
     cmd = [sys.executable, "-m", "ocp.cli", *args, "--out", str(out), "--json"]
     proc = subprocess.Popen(cmd + ["--backend", backend], cwd=tmp_path, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_ctrl_c_as_a_terminal_has_it)
     parts = tmp_path / "r.parquet.parts"
     deadline = time.monotonic() + 120
     while len(list(parts.glob("task-*.parquet"))) < 2 and time.monotonic() < deadline:
