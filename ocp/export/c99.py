@@ -83,6 +83,23 @@ def _comment(lines) -> str:
     return "\n".join(f" *   {line}" for line in lines)
 
 
+#: a function definition's opening line in CasADi's generated C (its parameters in group 1)
+_DEFINITION = re.compile(r"^[A-Za-z_][\w \*]*\b\w+\(([^()]*)\) \{$", re.MULTILINE)
+
+
+def _casts(match: re.Match) -> str:
+    names = [re.findall(r"\w+", p)[-1] for p in match.group(1).split(",")
+             if p.strip() not in ("", "void")]
+    return match.group(0) + "".join(f"\n  (void){n};" for n in names)
+
+
+def _use_every_parameter(path: Path) -> None:
+    """Mark every parameter of the generated functions used (CasADi's kernels take every
+    work array, used or not), so that the sources build cleanly with ``-Wall -Wextra
+    -Werror``: a ``(void)`` cast per parameter, the code otherwise unchanged."""
+    path.write_text(_DEFINITION.sub(_casts, path.read_text()))
+
+
 def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
              integrator: str | None = None, substeps: int | None = None,
              prefix: str = "sa") -> ExportResult:
@@ -134,6 +151,7 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
     cg.add(ctrl)
     cg.add(plant)
     cg.generate(str(out) + os.sep)
+    _use_every_parameter(out / f"{prefix}_model.c")
 
     nx, nu, ny = vehicle.nx, vehicle.nu, len(vehicle.output_names)
     na, nc = actuator_state0(actuators, dt).size, law.c0.size

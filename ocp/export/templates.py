@@ -209,7 +209,7 @@ int main(int argc, char **argv) {{
 MAKEFILE = """\
 # Builds the example closed loop ({P}_run) and the library (lib{P}.a) with any C99 compiler.
 CC ?= cc
-CFLAGS ?= -std=c99 -O2 -Wall
+CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
 LDLIBS = -lm
 
 all: {P}_run lib{P}.a

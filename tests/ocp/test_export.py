@@ -68,8 +68,8 @@ def compiler():
     return cc
 
 
-def _run_main(folder, road_file):
-    out = subprocess.run([str(folder / "sa_run"), str(road_file)], capture_output=True,
+def _run_main(folder, road_file, exe="sa_run"):
+    out = subprocess.run([str(folder / exe), str(road_file)], capture_output=True,
                          text=True, check=True).stdout.splitlines()
     return out[0].split(","), np.array([[float(v) for v in line.split(",")] for line in out[1:]])
 
@@ -102,15 +102,9 @@ def test_the_sources_are_plain_c99_and_build_without_make(tmp_path, compiler):
                            "mr_ecu_model.c", "-lm"], cwd=folder, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     np.savetxt(tmp_path / "road.txt", ROAD.samples(1e-3, 300))
-    _, data = _run_main_named(folder, "mr_ecu_run", tmp_path / "road.txt")
+    _, data = _run_main(folder, tmp_path / "road.txt", exe="mr_ecu_run")
     assert data.shape[0] == 300 and np.all(np.isfinite(data))
     assert np.all((data[:, 6] >= 0.0) & (data[:, 6] <= 2.25))  # the command voltage [V]
-
-
-def _run_main_named(folder, exe, road_file):
-    out = subprocess.run([str(folder / exe), str(road_file)], capture_output=True, text=True,
-                         check=True).stdout.splitlines()
-    return out[0].split(","), np.array([[float(v) for v in line.split(",")] for line in out[1:]])
 
 
 def test_the_header_documents_the_api(tmp_path):
