@@ -49,13 +49,14 @@ def timed(fn, repeats: int, *, collect: bool = True):
 
 
 def interleaved(tasks: dict, repeats: int, done: dict | None = None, *,
-                collect: bool = True) -> dict:
+                collect: bool = True, clock=time.perf_counter) -> dict:
     """Time every task ``repeats`` times, round robin (so a burst of machine load hits
     them alike): ``{key: (median [s], times, last result)}``. ``done`` holds times
     already measured (they count as repeats). ``collect``: a ``gc.collect()`` before each
     call (as :func:`timed`); ``False`` keeps the collector off during the rounds instead
     (as ``timeit``) — for calls of a millisecond or less, which a collection's walk over
-    the heap leaves with cold caches (1.5–2× slower here)."""
+    the heap leaves with cold caches (1.5–2× slower here). ``clock``: wall time by
+    default; ``time.process_time`` to set a call beside C timed by ``clock()``."""
     times = {k: list((done or {}).get(k, [])) for k in tasks}
     last = {}
     enabled = gc.isenabled()
@@ -69,9 +70,9 @@ def interleaved(tasks: dict, repeats: int, done: dict | None = None, *,
                     continue
                 if collect:
                     gc.collect()
-                start = time.perf_counter()
+                start = clock()
                 last[key] = fn()
-                times[key].append(time.perf_counter() - start)
+                times[key].append(clock() - start)
     finally:
         if enabled:
             gc.enable()

@@ -10,6 +10,8 @@
   only;
 * ``main.c`` — the closed loop over a road file (the heights [m] under the wheels, one
   line per sample), printing CSV;
+* ``bench.c`` — the time per controller step and per plant step on the machine it runs
+  on (C99 ``clock()``, a synthetic road);
 * ``Makefile``, ``CMakeLists.txt``, ``README.md`` (the API, the sample time, the units, an
   ECU loop).
 
@@ -28,7 +30,7 @@ import numpy as np
 
 from controllers.base import Controller
 from models._validation import check_positive
-from ocp.export.templates import (API_C, API_H, CMAKE, MAIN_C, MAKEFILE, README)
+from ocp.export.templates import API_C, API_H, BENCH_C, CMAKE, MAIN_C, MAKEFILE, README
 from ocp.sim.assembly import actuator_state0, command_controller, command_plant
 from ocp.sim.checks import check_command_input, checked_step_size, choose_integration
 
@@ -185,7 +187,7 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         PLANT_IW=max(plant.sz_iw(), 1), PLANT_W=max(plant.sz_w(), 1),
     )
     written = {f"{prefix}.h": API_H, f"{prefix}.c": API_C, "main.c": MAIN_C,
-               "Makefile": MAKEFILE, "CMakeLists.txt": CMAKE, "README.md": README}
+               "bench.c": BENCH_C, "Makefile": MAKEFILE, "CMakeLists.txt": CMAKE, "README.md": README}
     for name, template in written.items():
         (out / name).write_text(template.format(**subs))
     files = (f"{prefix}_model.c", f"{prefix}_model.h", *written)

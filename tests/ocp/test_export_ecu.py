@@ -1,12 +1,16 @@
 """The C99 export as an ECU takes it: every compiled law builds with ``-std=c99 -Wall
--Wextra -Werror -pedantic``, its objects need nothing but libm, and the controller and the
-plant run a road with a heap that aborts on first use."""
+-Wextra -Werror -pedantic``, its ``main.c`` run from C is the simulation, its objects need
+nothing but libm, and the controller and the plant run a road with a heap that aborts on
+first use."""
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
 from controllers.base import Controller
+from models.roads import ISO8608Road
+from ocp import simulate
 from ocp.export import export_c
 from ocp.factory import CONTROLLERS, make_controller, make_vehicle
 
@@ -16,7 +20,7 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 LIBM = {"exp", "expm1", "log", "log1p", "pow", "sqrt", "cbrt", "fabs", "fmax", "fmin", "floor",
         "ceil", "fmod", "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh",
         "tanh", "asinh", "acosh", "atanh", "erf", "erfc", "copysign", "round", "hypot"}
-HEAP = {"malloc", "calloc", "realloc", "free"}
+ROAD = ISO8608Road(seed=3)
 
 #: a harness without stdio: the controller and the plant over 4 s of a synthetic road
 #: (two sines on every road input), exit 0 when every step succeeds with finite outputs
@@ -81,7 +85,9 @@ def tools():
 
 def _export(folder, vehicle, damper, name):
     car, acts = make_vehicle(vehicle, damper=damper)
-    export_c(car, acts, make_controller(name, car, acts), folder)
+    controller = make_controller(name, car, acts)
+    export_c(car, acts, controller, folder)
+    return car, acts, controller
 
 
 def _symbols(nm, folder, objects, *flags):
@@ -93,18 +99,36 @@ def _symbols(nm, folder, objects, *flags):
 
 @pytest.mark.parametrize("vehicle, damper, name", _compiled_laws())
 def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, damper, name):
+    """Built strictly, ``main.c`` over 2 s of road equals ``simulate`` to 1e-12 of each
+    signal's range (the state, the applied force): a switching law that decided otherwise
+    at one sample would miss by its whole force step."""
     cc, nm = tools
     folder = tmp_path / "ecu"
-    _export(folder, vehicle, damper, name)
-    proc = subprocess.run([cc, *STRICT, "-c", "sa.c", "sa_model.c", "main.c"], cwd=folder,
-                          capture_output=True, text=True)
+    car, acts, controller = _export(folder, vehicle, damper, name)
+    proc = subprocess.run([cc, *STRICT, "-c", "sa.c", "sa_model.c", "main.c", "bench.c"],
+                          cwd=folder, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    subprocess.run([cc, "-o", "sa_run", "main.o", "sa.o", "sa_model.o", "-lm"], cwd=folder,
+                   check=True)
+    sim = simulate(ROAD, car, controller, actuators=acts, duration=2.0)
+    w = car.road_samples(ROAD, 1e-3, sim.t.size)  # every wheel's input, one sample more
+    np.savetxt(folder / "road.txt", w.reshape(sim.t.size + 1, -1))
+    lines = subprocess.run([str(folder / "sa_run"), str(folder / "road.txt")], capture_output=True,
+                           text=True, check=True).stdout.splitlines()
+    data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    nx, nu = car.nx, car.nu
+    for got, ours in ((data[:, 1:1 + nx], sim.x), (data[:, 1 + nx:1 + nx + nu], sim.u)):
+        assert got.shape == ours.shape
+        scale = np.abs(ours).max(axis=0)  # passive: no actuator force (0 compared as 0)
+        assert np.all(np.abs(got - ours).max(axis=0) <= 1e-12 * scale), (got, ours)
     objects = ["sa.o", "sa_model.o"]
     needed = (_symbols(nm, folder, objects, "-u")
               - _symbols(nm, folder, objects, "--defined-only"))
     assert needed <= LIBM, needed - LIBM
-    # the negative control of this check: main.c reads the road file with stdio
+    # the negative control of this check: main.c reads the road file with stdio, bench.c
+    # allocates its records
     assert {"fopen", "printf"} <= _symbols(nm, folder, ["main.o"], "-u")
+    assert {"malloc", "clock"} <= _symbols(nm, folder, ["bench.o"], "-u")
 
 
 @pytest.mark.parametrize("call_the_heap", [False, True])
@@ -121,3 +145,19 @@ def test_the_loop_runs_with_a_heap_that_aborts(tmp_path, tools, call_the_heap):
     assert build.returncode == 0, build.stderr
     run = subprocess.run([str(folder / "harness")], capture_output=True, timeout=60)
     assert run.returncode == (-6 if call_the_heap else 0)  # SIGABRT, or every step ran
+
+
+def test_the_timing_program_reports_each_step(tmp_path, tools):
+    cc, _ = tools
+    folder = tmp_path / "ecu"
+    _export(folder, "quarter-car", "ideal", "fuzzy")
+    subprocess.run([cc, *STRICT, "-o", "sa_bench", "bench.c", "sa.c", "sa_model.c", "-lm"],
+                   cwd=folder, check=True)
+    out = subprocess.run([str(folder / "sa_bench"), "2000", "3"], capture_output=True,
+                         text=True, check=True).stdout.splitlines()
+    assert out[0] == "sa: 2000 samples of 0.001 s, the median of 3 passes [ns per call]"
+    ns = {line.rsplit(" ", 1)[0]: float(line.rsplit(" ", 1)[1]) for line in out[1:]}
+    assert list(ns) == ["controller step", "plant step", "closed-loop sample"]
+    assert all(0.0 < v < 1e6 for v in ns.values())  # the fuzzy law takes some ns, not ms
+    bad = subprocess.run([str(folder / "sa_bench"), "0"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "usage" in bad.stderr
