@@ -18,7 +18,10 @@ from its observed state (``mr_band=True``), and the preview MPC of the previous 
   body acceleration, and whether the controller's cost is above it (the band is a
   model of the damper, not the damper: the check is part of the result).
 
-Run: ``python benchmarks/bench_mpc_mr.py [--seeds 0 1 2 3 4] [--duration S] [--json FILE]``
+``--grids 300x25 500x50`` adds preview MPCs of other horizons and block counts.
+
+Run: ``python benchmarks/bench_mpc_mr.py [--seeds 0 1 2 3 4] [--duration S] [--grids NxB …]
+[--json FILE]``
 (about 5 minutes on 2 cores). Writes nothing except the optional ``--json`` file.
 """
 from __future__ import annotations
@@ -45,17 +48,33 @@ from ocp.optimize.mr_bound import mr_bound  # noqa: E402
 DT = 1e-3
 
 
-def controllers(factory):
-    return {"FLC": FuzzyController(), "clipped LQR": OutputLQR(), "H2 clipped": H2Controller(),
-            "preview MPC (nominal range)": MPC(MPCSettings(preview=True), factory),
-            "preview MPC (MR band)": MPC(MPCSettings(preview=True, mr_band=True), factory),
-            "preview MPC N = 20 (before)": MPC(MPCSettings(horizon=20, preview=True), factory)}
+def controllers(factory, grids=()):
+    """The controllers by name; ``grids``: further preview MPCs, ``(horizon, blocks)``."""
+    out = {"FLC": FuzzyController(), "clipped LQR": OutputLQR(), "H2 clipped": H2Controller(),
+           "preview MPC (nominal range)": MPC(MPCSettings(preview=True), factory),
+           "preview MPC (MR band)": MPC(MPCSettings(preview=True, mr_band=True), factory),
+           "preview MPC N = 20 (before)": MPC(MPCSettings(horizon=20, preview=True), factory)}
+    for n, b in grids:
+        out[f"preview MPC N = {n}, {b} blocks"] = MPC(
+            MPCSettings(horizon=n, blocks=b, preview=True), factory)
+    return out
+
+
+def grid(text: str) -> tuple:
+    """``"300x25"`` -> ``(300, 25)``."""
+    try:
+        n, b = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected HORIZONxBLOCKS, got {text!r}") from None
+    return n, b
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--grids", type=grid, nargs="*", default=[], metavar="NxB",
+                    help="further preview MPCs by horizon x blocks (e.g. 300x25 500x50)")
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args(argv)
     wall = time.perf_counter()
@@ -73,9 +92,10 @@ def main(argv=None) -> int:
         entry = {"mr_bound_objective": bound.objective,
                  "mr_bound_acc": bound.metrics["rms_body_acc"] / p_mr.metrics["rms_body_acc"],
                  "controllers": {}}
-        for name, c_ideal in controllers(factory).items():
+        for name, c_ideal in controllers(factory, args.grids).items():
             r_ideal = simulate(road, ideal, c_ideal, **sim)
-            r_mr = simulate(road, mr_car, controllers(factory)[name], actuators=mr_acts, **sim)
+            r_mr = simulate(road, mr_car, controllers(factory, args.grids)[name],
+                            actuators=mr_acts, **sim)
             a_ideal = r_ideal.metrics["rms_body_acc"] / p_ideal.metrics["rms_body_acc"]
             a_mr = r_mr.metrics["rms_body_acc"] / p_mr.metrics["rms_body_acc"]
             cell = {"acc_ideal": a_ideal, "acc_mr": a_mr,
@@ -100,7 +120,7 @@ def main(argv=None) -> int:
     print("machine: " + ", ".join(f"{k} {v}" for k, v in facts.items()) + "\n")
     table(("seed", "controller", "acc ideal", "acc MR", "tyre MR", "kept", "MR bound: cost",
            "MR bound: acc", "cost > MR bound"), rows)
-    names = list(controllers(factory))
+    names = list(controllers(factory, args.grids))
     print("\nmean over seeds: " + "; ".join(
         f"{n} kept {sum(e['controllers'][n]['kept'] for e in report.values()) / len(report):.2f}"
         for n in names))
