@@ -11,7 +11,7 @@ import pytest
 from controllers.base import Controller
 from models.roads import ISO8608Road
 from ocp import simulate
-from ocp.export import export_c
+from ocp.export import export_c, load_export
 from ocp.factory import CONTROLLERS, make_controller, make_vehicle
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
@@ -86,8 +86,7 @@ def tools():
 def _export(folder, vehicle, damper, name):
     car, acts = make_vehicle(vehicle, damper=damper)
     controller = make_controller(name, car, acts)
-    export_c(car, acts, controller, folder)
-    return car, acts, controller
+    return car, acts, controller, export_c(car, acts, controller, folder)
 
 
 def _symbols(nm, folder, objects, *flags):
@@ -99,12 +98,13 @@ def _symbols(nm, folder, objects, *flags):
 
 @pytest.mark.parametrize("vehicle, damper, name", _compiled_laws())
 def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, damper, name):
-    """Built strictly, ``main.c`` over 2 s of road equals ``simulate`` to 1e-12 of each
-    signal's range (the state, the applied force): a switching law that decided otherwise
-    at one sample would miss by its whole force step."""
+    """Built strictly, ``main.c`` over 2 s of road, and the same sources run through
+    ``load_export``, equal ``simulate`` to 1e-12 of each signal's range (the state, the
+    applied force): a switching law that decided otherwise at one sample would miss by its
+    whole force step."""
     cc, nm = tools
     folder = tmp_path / "ecu"
-    car, acts, controller = _export(folder, vehicle, damper, name)
+    car, acts, controller, export = _export(folder, vehicle, damper, name)
     proc = subprocess.run([cc, *STRICT, "-c", "sa.c", "sa_model.c", "main.c", "bench.c"],
                           cwd=folder, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
@@ -116,8 +116,11 @@ def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, 
     lines = subprocess.run([str(folder / "sa_run"), str(folder / "road.txt")], capture_output=True,
                            text=True, check=True).stdout.splitlines()
     data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    a0 = np.concatenate([np.asarray(a.initial_state(1e-3), dtype=float).ravel() for a in acts])
+    loaded = load_export(export).run(w, X0=np.concatenate([sim.x[0], a0]))  # through ctypes
     nx, nu = car.nx, car.nu
-    for got, ours in ((data[:, 1:1 + nx], sim.x), (data[:, 1 + nx:1 + nx + nu], sim.u)):
+    for got, ours in ((data[:, 1:1 + nx], sim.x), (data[:, 1 + nx:1 + nx + nu], sim.u),
+                      (loaded["x"], sim.x), (loaded["u"], sim.u)):
         assert got.shape == ours.shape
         scale = np.abs(ours).max(axis=0)  # passive: no actuator force (0 compared as 0)
         assert np.all(np.abs(got - ours).max(axis=0) <= 1e-12 * scale), (got, ours)
