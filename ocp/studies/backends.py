@@ -105,6 +105,7 @@ class DaskBackend:
             raise ValueError("--workers sizes the local cluster; a scheduler's cluster has "
                              "its own workers")
         self.cluster, self._scratch, self._own = None, None, client is None
+        self._level = None  # the "distributed" logger's level while hushed (_hush)
         if client is not None:
             self.client = client
         elif scheduler:
@@ -159,14 +160,22 @@ class DaskBackend:
         finally:
             pending = list(futures) + list(ready.values())
             if pending:
+                self._hush()
                 self.client.cancel(pending)
+
+    def _hush(self) -> None:
+        """Silence Dask's logs until :meth:`close` ends: its scheduler logs at CRITICAL,
+        with a traceback, a message to a client that is closing (an interrupted sweep's
+        cancelled tasks, a setup task finishing as the cluster closes)."""
+        if self._level is None:
+            quiet = logging.getLogger("distributed")
+            self._level = quiet.level
+            quiet.setLevel(logging.CRITICAL + 1)
 
     def close(self) -> None:
         """Close the client and the local cluster this backend started; remove its
         scratch folder."""
-        quiet = logging.getLogger("distributed")
-        level = quiet.level
-        quiet.setLevel(logging.CRITICAL)  # the cluster's closing chatter (its silence ends)
+        self._hush()  # the cluster's closing chatter (the silence of its logs ends)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -175,7 +184,8 @@ class DaskBackend:
                 if self.cluster is not None:
                     self.cluster.close()
         finally:
-            quiet.setLevel(level)
+            logging.getLogger("distributed").setLevel(self._level)
+            self._level = None
         if self._scratch is not None:
             shutil.rmtree(self._scratch, ignore_errors=True)
             os.environ.clear()

@@ -1,6 +1,7 @@
 """Sweeps on Dask distributed: the local backend's table bit for bit, from a LocalCluster of
 worker processes, after a worker is killed mid-sweep, and across an interruption resumed on
 the other backend."""
+import logging
 import os
 import signal
 
@@ -24,6 +25,7 @@ def cluster(tmp_path_factory):
     """A 2-worker LocalCluster started from an empty working directory (which it must
     leave empty)."""
     cwd, empty = os.getcwd(), tmp_path_factory.mktemp("cwd")
+    level = logging.getLogger("distributed").level
     os.chdir(empty)
     try:
         with DaskBackend(workers=2) as backend:
@@ -31,6 +33,7 @@ def cluster(tmp_path_factory):
     finally:
         os.chdir(cwd)
     assert list(empty.iterdir()) == []
+    assert logging.getLogger("distributed").level == level  # Dask's logs as they were
 
 
 def test_dask_gives_the_local_table(cluster, reference):
@@ -52,6 +55,8 @@ def test_interrupted_on_dask_resumes_locally_to_the_same_table(cluster, referenc
 
     with pytest.raises(KeyboardInterrupt):
         run_sweep(small(), backend=cluster, out=out, on_task=stop_after_two)
+    # the scheduler's CRITICAL lines about the cancelled tasks' messages stay unprinted
+    assert not logging.getLogger("distributed.scheduler").isEnabledFor(logging.CRITICAL)
     assert len(list((tmp_path / "r.parquet.parts").glob("task-*.parquet"))) == 2
     pd.testing.assert_frame_equal(run_sweep(small(), out=out), reference, check_exact=True)
     # the cancelled tasks left the cluster usable
