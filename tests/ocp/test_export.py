@@ -15,19 +15,17 @@ from ocp import simulate
 from ocp.cli import main
 from ocp.export import export_c, load_export
 from ocp.factory import make_controller, make_vehicle
+from tests.conftest import EXPORT_RTOL
 
 ROAD = ISO8608Road(seed=3)
-#: the exported ideal actuator applies −b*·v for its command b* where the simulator clips
-#: the demand into the same interval: one rounding apart
-COMMAND_PATH_RTOL = 1e-12
 
 
 def _cases():
     car, seat = QuarterCar(), QuarterCarSeat()
     spencer_car, spencer = make_vehicle("quarter-car", damper="spencer")
     return {
-        "skyhook": (car, car.default_actuators(), Skyhook("continuous"), COMMAND_PATH_RTOL),
-        "seat-fuzzy": (seat, seat.default_actuators(), FuzzyController(), COMMAND_PATH_RTOL),
+        "skyhook": (car, car.default_actuators(), Skyhook("continuous"), EXPORT_RTOL),
+        "seat-fuzzy": (seat, seat.default_actuators(), FuzzyController(), EXPORT_RTOL),
         "lagged-add": (car, (SemiActiveActuator(lag=0.012, delay=0.002),), ADD(), 0.0),
         "spencer-lqr": (spencer_car, spencer,
                         make_controller("lqr-output", spencer_car, spencer), 0.0),
@@ -55,7 +53,7 @@ def test_the_exported_loop_is_the_simulation(tmp_path, name):
     for i, act in enumerate(acts):
         expected = sim.commands[:, i] if act.continuous else np.clip(
             -sim.u_demand[:, i] * v[:, i] / (v[:, i] ** 2 + 1e-18), act.b_min, act.b_max)
-        np.testing.assert_allclose(run["command"][:, i], expected, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(run["command"][:, i], expected, rtol=EXPORT_RTOL, atol=1e-9)
     y = np.column_stack([sim.outputs[k] for k in car.output_names])
     np.testing.assert_allclose(run["y"], y, rtol=0, atol=rtol * np.abs(y).max() + 1e-300)
 
@@ -88,9 +86,10 @@ def test_main_c_built_by_its_makefile_runs_the_closed_loop(tmp_path, compiler):
     assert head[:5] == ["t", "x0", "x1", "x2", "x3"] and data.shape[0] == 2000
     np.testing.assert_allclose(data[:, 0], sim.t, rtol=0, atol=1e-15)
     # main.c starts at e·w0, the simulator solves A x = −L w0: a rounding apart
-    np.testing.assert_allclose(data[:, 1:5], sim.x, rtol=0, atol=1e-12 * np.abs(sim.x).max())
+    np.testing.assert_allclose(data[:, 1:5], sim.x, rtol=0,
+                               atol=EXPORT_RTOL * np.abs(sim.x).max())
     np.testing.assert_allclose(data[:, 5], sim.u[:, 0], rtol=0,
-                               atol=1e-12 * np.abs(sim.u).max())
+                               atol=EXPORT_RTOL * np.abs(sim.u).max())
 
 
 def test_the_sources_are_plain_c99_and_build_without_make(tmp_path, compiler):

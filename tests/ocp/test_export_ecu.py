@@ -13,6 +13,7 @@ from models.roads import ISO8608Road
 from ocp import simulate
 from ocp.export import export_c, load_export
 from ocp.factory import CONTROLLERS, make_controller, make_vehicle
+from tests.conftest import EXPORT_RTOL
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 #: what the library's objects may take from outside: C99 <math.h> functions and nothing
@@ -99,9 +100,9 @@ def _symbols(nm, folder, objects, *flags):
 @pytest.mark.parametrize("vehicle, damper, name", _compiled_laws())
 def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, damper, name):
     """Built strictly, ``main.c`` over 2 s of road, and the same sources run through
-    ``load_export``, equal ``simulate`` to 1e-12 of each signal's range (the state, the
-    applied force): a switching law that decided otherwise at one sample would miss by its
-    whole force step."""
+    ``load_export``, equal ``simulate`` to ``EXPORT_RTOL`` of each signal's range (the
+    state, the applied force): a switching law that decided otherwise at one sample would
+    miss by its whole force step."""
     cc, nm = tools
     folder = tmp_path / "ecu"
     car, acts, controller, export = _export(folder, vehicle, damper, name)
@@ -123,7 +124,7 @@ def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, 
                       (loaded["x"], sim.x), (loaded["u"], sim.u)):
         assert got.shape == ours.shape
         scale = np.abs(ours).max(axis=0)  # passive: no actuator force (0 compared as 0)
-        assert np.all(np.abs(got - ours).max(axis=0) <= 1e-12 * scale), (got, ours)
+        assert np.all(np.abs(got - ours).max(axis=0) <= EXPORT_RTOL * scale), (got, ours)
     objects = ["sa.o", "sa_model.o"]
     needed = (_symbols(nm, folder, objects, "-u")
               - _symbols(nm, folder, objects, "--defined-only"))
