@@ -187,7 +187,8 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         PLANT_IW=max(plant.sz_iw(), 1), PLANT_W=max(plant.sz_w(), 1),
     )
     written = {f"{prefix}.h": API_H, f"{prefix}.c": API_C, "main.c": MAIN_C,
-               "bench.c": BENCH_C, "Makefile": MAKEFILE, "CMakeLists.txt": CMAKE, "README.md": README}
+               "bench.c": BENCH_C, "Makefile": MAKEFILE, "CMakeLists.txt": CMAKE,
+               "README.md": README}
     for name, template in written.items():
         (out / name).write_text(template.format(**subs))
     files = (f"{prefix}_model.c", f"{prefix}_model.h", *written)
