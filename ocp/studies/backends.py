@@ -13,9 +13,9 @@ Both backends are context managers with the same small interface:
   ``setup = (prepare, key)`` runs ``prepare(key(item))`` once per distinct key as a task
   of its own, and the items of that key wait for it: the sweep compiles each
   configuration's loop once (into the disk cache the workers of a machine share) before
-  its tasks load it, once per worker process. A
-  worker lost while tasks run is replaced and its tasks run again elsewhere (Dask's
-  scheduler); tasks are pure, so the results are the same.
+  its tasks load it, once per worker process. A worker lost while tasks run is replaced
+  and its tasks run again elsewhere (Dask's scheduler); tasks are pure, so the results
+  are the same.
 """
 from __future__ import annotations
 
