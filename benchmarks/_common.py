@@ -30,22 +30,7 @@ def timed(fn, repeats: int, *, collect: bool = True):
     """Median wall time [s] of ``repeats`` calls of ``fn`` (gc collected before each, or,
     with ``collect=False``, the collector off: see :func:`interleaved`), all the times,
     and the last result."""
-    times, out = [], None
-    enabled = gc.isenabled()
-    if not collect:
-        gc.collect()
-        gc.disable()
-    try:
-        for _ in range(repeats):
-            if collect:
-                gc.collect()
-            start = time.perf_counter()
-            out = fn()
-            times.append(time.perf_counter() - start)
-    finally:
-        if enabled:
-            gc.enable()
-    return statistics.median(times), times, out
+    return interleaved({"fn": fn}, repeats, collect=collect)["fn"]
 
 
 def interleaved(tasks: dict, repeats: int, done: dict | None = None, *,

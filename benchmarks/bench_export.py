@@ -37,7 +37,6 @@ import sys
 sys.dont_write_bytecode = True  # write nothing into the checkout (no __pycache__)
 
 import argparse  # noqa: E402
-import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -45,14 +44,13 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from _common import (interleaved, log, machine_facts, record_gap, table,  # noqa: E402
+from _common import (interleaved, log, machine_facts, record_gap, table, timed,  # noqa: E402
                      write_json)
 from _loops import FUZZY, LQR, SKYHOOK, LoopModel, law_params, numba_record  # noqa: E402
-from controllers.base import Controller  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from ocp.codegen import find_compiler  # noqa: E402
 from ocp.export import export_c, load_export  # noqa: E402
-from ocp.factory import CONTROLLERS, make_controller, make_vehicle  # noqa: E402
+from ocp.factory import compiled_laws, make_controller, make_vehicle  # noqa: E402
 from ocp.sim.checks import choose_integration  # noqa: E402
 from ocp.sim.engine import compiled_loop, run_loop  # noqa: E402
 
@@ -66,19 +64,8 @@ NUMBA_KINDS = {"skyhook-continuous": SKYHOOK, "lqr-output": LQR, "fuzzy": FUZZY}
 def cases():
     """``(label, damper, factory name)``: every compiled law on the ideal car, two on the
     Spencer car."""
-    _, acts = make_vehicle("quarter-car")
-    ideal = [(name, "ideal", name) for name, make in CONTROLLERS.items()
-             if isinstance(make(acts), Controller)]
+    ideal = [(name, "ideal", name) for name in compiled_laws()]
     return ideal + [(f"{name}, Spencer MR", "spencer", name) for name in ("fuzzy", "lqr-output")]
-
-
-def median_of(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def run_case(cc, scratch: Path, damper: str, name: str, repeats: int, w, seq) -> dict:
@@ -86,9 +73,9 @@ def run_case(cc, scratch: Path, damper: str, name: str, repeats: int, w, seq) ->
     ctrl = make_controller(name, car, acts)
     folder = scratch / f"c{next(seq)}"
     export = export_c(car, acts, ctrl, folder)
-    gen_s = median_of(lambda: export_c(car, acts, ctrl, scratch / f"c{next(seq)}"), 5)
-    compile_s = median_of(lambda: subprocess.run(
-        [cc, *BUILD, "-c", "sa.c", "sa_model.c"], cwd=folder, check=True), 3)
+    gen_s = timed(lambda: export_c(car, acts, ctrl, scratch / f"c{next(seq)}"), 5)[0]
+    compile_s = timed(lambda: subprocess.run(
+        [cc, *BUILD, "-c", "sa.c", "sa_model.c"], cwd=folder, check=True), 3)[0]
     subprocess.run([cc, *BUILD, "-o", "sa_bench", "bench.c", "sa.c", "sa_model.c", "-lm"],
                    cwd=folder, check=True)
 

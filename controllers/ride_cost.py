@@ -98,11 +98,6 @@ class RideCost:
         """Force weight ``w_force·I``."""
         return self.w_force * np.eye(nu)
 
-    def stage_cost(self, z, u) -> float:
-        """``zᵀWz + w_force|u|²`` for outputs ``z`` (3,) and forces ``u`` (works on CasADi too)."""
-        return (self.w_acc * z[0] ** 2 + self.w_tire * z[1] ** 2 + self.w_travel * z[2] ** 2
-                + self.w_force * sum(u[i] ** 2 for i in range(u.shape[0])))
-
 
 @dataclass(frozen=True)
 class WkAugmented:

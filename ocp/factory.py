@@ -5,6 +5,7 @@ from dataclasses import fields as dataclass_fields
 from dataclasses import replace
 
 from controllers.add import ADD, SHADD
+from controllers.base import Controller
 from controllers.fuzzy import FuzzyController
 from controllers.h2 import H2Controller
 from controllers.lqr import LQR, OutputLQR
@@ -17,8 +18,8 @@ from models.roads import BumpRoad, ISO8608Road, SineRoad, StepRoad
 from models.vehicles import FullCar, HalfCar, QuarterCar, QuarterCarSeat
 from ocp.codegen.mpc import compiled_step_factory
 
-__all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "make_vehicle",
-           "make_road", "make_controller", "parse_overrides"]
+__all__ = ["VEHICLES", "DAMPERS", "CAR_DAMPERS", "ROADS", "CONTROLLERS", "compiled_laws",
+           "make_vehicle", "make_road", "make_controller", "parse_overrides"]
 
 VEHICLES = {"quarter-car": QuarterCar, "seat": QuarterCarSeat, "half-car": HalfCar,
             "full-car": FullCar}
@@ -47,6 +48,14 @@ CONTROLLERS = {
                                  compiled_step_factory()),
     "mpc-preview": lambda actuators: MPC(MPCSettings(preview=True), compiled_step_factory()),
 }
+
+
+def compiled_laws() -> tuple:
+    """The names of :data:`CONTROLLERS` that are compiled laws, not a QP solved each sample:
+    what exports to C (``semiactive codegen``) and what sweeps and batches run."""
+    actuators = make_vehicle()[1]
+    return tuple(name for name, make in CONTROLLERS.items()
+                 if isinstance(make(actuators), Controller))
 
 
 def parse_overrides(items) -> dict:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ocp.factory import CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES
+from ocp.factory import CAR_DAMPERS, CONTROLLERS, DAMPERS, ROADS, VEHICLES, compiled_laws
 from ocp.integrators import IMPLICIT_METHODS, integrator_names
 from ocp.optimize.identify import MODELS as IDENTIFIABLE
 from ocp.sim.batch import DEFAULT_CHUNK
@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
                                          "HIL rig")
     _vehicle_args(gen)
     gen.add_argument("--controller", default="skyhook-continuous",
-                     choices=[c for c in CONTROLLERS if not c.startswith("mpc")],
+                     choices=compiled_laws(),
                      help="a compiled law (default skyhook-continuous)")
     gen.add_argument("--out", metavar="DIR", required=True,
                      help="folder to write into (created; nothing is written elsewhere)")
@@ -146,7 +146,7 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--damper", default="ideal", choices=list(CAR_DAMPERS),
                    help="suspension actuator (default ideal)")
     p.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS),
-                   default=[c for c in CONTROLLERS if not c.startswith("mpc")],
+                   default=list(compiled_laws()),
                    help="compiled laws (default: all but the MPC)")
     p.add_argument("--road-classes", nargs="+", default=["C"], metavar="CLASS",
                    help="ISO 8608 classes or ranges, e.g. A..E (default C)")

@@ -74,10 +74,6 @@ class BatchResult:
         """Run ``b``'s metrics as a dict (as ``simulate(...).metrics``)."""
         return dict(zip(self.names, self.values[b].tolist()))
 
-    def to_records(self) -> list:
-        """One dict per run: the road and every metric (JSON-ready)."""
-        return [{"road": r, **self.metrics(b)} for b, r in enumerate(self.roads)]
-
 
 def _road_inputs(vehicle, roads, dt: float, n: int, workers: int) -> np.ndarray:
     """The roads under every wheel: (B, n + 1) with one wheel, else (B, n + 1, nw) — the

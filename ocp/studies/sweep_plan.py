@@ -26,11 +26,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 import pandas as pd
 
-from controllers.base import NumericController
 from models._validation import check_positive, check_positive_int
 from models.roads import ISO8608Road
 from models.roads.iso8608 import ISO_GD0
-from ocp.factory import CONTROLLERS, VEHICLES, make_controller, make_vehicle
+from ocp.factory import CONTROLLERS, VEHICLES, compiled_laws, make_controller, make_vehicle
 from ocp.sim.batch import DEFAULT_CHUNK, simulate_batch
 from ocp.sim.checks import (check_command_input, check_road_resolution, checked_step_size,
                             choose_integration, time_grid)
@@ -317,10 +316,11 @@ def _names(controllers) -> tuple:
     names = _seq(controllers)
     if not names or len(set(names)) != len(names):
         raise ValueError(f"give one or more distinct controllers, got {list(names)}")
+    compiled = compiled_laws()
     for name in names:
         if name not in CONTROLLERS:
             raise ValueError(f"unknown controller {name!r}; choose from {', '.join(CONTROLLERS)}")
-        if isinstance(CONTROLLERS[name](make_vehicle()[1]), NumericController):
+        if name not in compiled:
             raise ValueError(f"{name} is a numeric controller (a QP solved each sample): a "
                              f"sweep runs compiled laws only; compare it with "
                              f"'semiactive compare' or ocp.simulate")

@@ -6,24 +6,14 @@ import sys
 import numpy as np
 import pytest
 
-from ocp.cli import main
+from tests.ocp.cli_run import run_cli
 
 METRIC_KEYS = {"rms_body_acc", "rms_tire_deflection", "rms_suspension_travel",
                "rms_weighted_acc", "vdv", "rms_dynamic_tire_load_ratio"}
 
 
-def _run(capsys, *argv):
-    """Exit status (argparse's SystemExit included), stdout and stderr of one call."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def test_simulate_json_has_metric_keys(capsys):
-    code, out, _ = _run(capsys, "simulate", "--road", "iso8608", "--duration", "2", "--json")
+    code, out, _ = run_cli(capsys, "simulate", "--road", "iso8608", "--duration", "2", "--json")
     assert code == 0
     data = json.loads(out)
     assert METRIC_KEYS <= set(data)
@@ -31,21 +21,21 @@ def test_simulate_json_has_metric_keys(capsys):
 
 
 def test_simulate_seat_has_seat_acc(capsys):
-    code, out, _ = _run(capsys, "simulate", "--vehicle", "seat", "--road", "bump",
+    code, out, _ = run_cli(capsys, "simulate", "--vehicle", "seat", "--road", "bump",
                         "--duration", "2", "--json")
     assert code == 0 and {"rms_seat_acc"} | METRIC_KEYS <= set(json.loads(out))
 
 
 def test_set_overrides_a_parameter(capsys):
-    _, base, _ = _run(capsys, "simulate", "--road", "step", "--duration", "2", "--json")
-    _, soft, _ = _run(capsys, "simulate", "--road", "step", "--duration", "2", "--json",
+    _, base, _ = run_cli(capsys, "simulate", "--road", "step", "--duration", "2", "--json")
+    _, soft, _ = run_cli(capsys, "simulate", "--road", "step", "--duration", "2", "--json",
                       "--set", "bs=1500")
     assert json.loads(soft)["rms_suspension_travel"] < json.loads(base)["rms_suspension_travel"]
 
 
 def test_simulate_writes_csv_and_plot(capsys, tmp_path):
     csv, png = tmp_path / "run.csv", tmp_path / "run.png"
-    code, out, _ = _run(capsys, "simulate", "--road", "sine", "--frequency", "2",
+    code, out, _ = run_cli(capsys, "simulate", "--road", "sine", "--frequency", "2",
                         "--amplitude", "0.02", "--duration", "2", "--out", str(csv),
                         "--plot", str(png))
     assert code == 0 and "rms_body_acc" in out
@@ -56,7 +46,7 @@ def test_simulate_writes_csv_and_plot(capsys, tmp_path):
 
 def test_compare_prints_table_and_writes_figure(capsys, tmp_path):
     png = tmp_path / "cmp.png"
-    code, out, _ = _run(capsys, "compare", "--duration", "2", "--plot", str(png))
+    code, out, _ = run_cli(capsys, "compare", "--duration", "2", "--plot", str(png))
     assert code == 0
     for label in ("passive", "passive (b = 4000", "fuzzy", "MPC (N = 500, 25 blocks, ISO road)",
                   "MPC (N = 500, 25 blocks, preview)", "clairvoyant bound", "gain/bound (cost)"):
@@ -65,7 +55,7 @@ def test_compare_prints_table_and_writes_figure(capsys, tmp_path):
 
 
 def test_compare_on_a_half_car_runs_what_applies_and_says_what_not(capsys, tmp_path):
-    code, out, _ = _run(capsys, "compare", "--vehicle", "half-car", "--duration", "1",
+    code, out, _ = run_cli(capsys, "compare", "--vehicle", "half-car", "--duration", "1",
                         "--plot", str(tmp_path / "cmp.png"))
     assert code == 0
     assert "LQR (H2, ISO road model)" in out and "fuzzy" in out
@@ -73,13 +63,13 @@ def test_compare_on_a_half_car_runs_what_applies_and_says_what_not(capsys, tmp_p
         assert f"(not run: {name}: " in out
     assert "(no clairvoyant bound: it is posed for one road input)" in out
     # a controller the user names must run: refused with the reason, exit 2
-    code, _, err = _run(capsys, "compare", "--vehicle", "half-car", "--controllers", "mpc",
+    code, _, err = run_cli(capsys, "compare", "--vehicle", "half-car", "--controllers", "mpc",
                         "--duration", "1", "--plot", str(tmp_path / "cmp2.png"))
     assert code == 2 and "half_car has 2" in err
 
 
 def test_bound_json_has_the_simulate_keys(capsys):
-    code, out, _ = _run(capsys, "bound", "--road", "iso8608", "--duration", "2", "--json")
+    code, out, _ = run_cli(capsys, "bound", "--road", "iso8608", "--duration", "2", "--json")
     assert code == 0
     data = json.loads(out)
     assert METRIC_KEYS <= set(data)
@@ -87,7 +77,7 @@ def test_bound_json_has_the_simulate_keys(capsys):
 
 
 def test_simulate_mpc_with_horizon_and_preview(capsys):
-    code, out, _ = _run(capsys, "simulate", "--controller", "mpc", "--horizon", "10",
+    code, out, _ = run_cli(capsys, "simulate", "--controller", "mpc", "--horizon", "10",
                         "--preview", "--duration", "1", "--json")
     assert code == 0
     data = json.loads(out)
@@ -112,7 +102,7 @@ def test_simulate_mpc_with_horizon_and_preview(capsys):
     (["--controller", "mpc", "--horizon", "0"], "horizon must be an integer >= 1"),
 ])
 def test_bad_input_is_one_clear_line(capsys, argv, match):
-    code, _, err = _run(capsys, "simulate", "--duration", "1", *argv)
+    code, _, err = run_cli(capsys, "simulate", "--duration", "1", *argv)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("semiactive: error:"), err
@@ -129,13 +119,13 @@ def test_console_script_errors_without_traceback(tmp_path):
 
 def test_damper_json_has_peak_force_per_voltage(capsys, tmp_path):
     png = tmp_path / "loops.png"
-    code, out, _ = _run(capsys, "damper", "--model", "spencer", "--voltage", "0", "2.25",
+    code, out, _ = run_cli(capsys, "damper", "--model", "spencer", "--voltage", "0", "2.25",
                         "--json", "--plot", str(png))
     assert code == 0
     peaks = json.loads(out)["peak_force"]
     assert set(peaks) == {"0", "2.25"} and peaks["2.25"] > peaks["0"] > 0
     assert png.stat().st_size > 10_000
-    code, _, err = _run(capsys, "damper", "--voltage", "3")
+    code, _, err = run_cli(capsys, "damper", "--voltage", "3")
     assert code == 2 and "outside spencer's range" in err
 
 
@@ -148,23 +138,23 @@ def test_identify_csv_from_the_command_line(capsys, tmp_path):
     path = tmp_path / "data.csv"
     np.savetxt(path, np.column_stack([loop.t - loop.t[0], loop.x, loop.v, loop.force + noise]),
                delimiter=",", header="t,x,v,force", comments="")
-    code, out, _ = _run(capsys, "identify", "--model", "bouc-wen", str(path), "--json")
+    code, out, _ = run_cli(capsys, "identify", "--model", "bouc-wen", str(path), "--json")
     assert code == 0
     fitted = json.loads(out)
     assert "alpha" in json.dumps(fitted)
-    code, out, _ = _run(capsys, "identify", "--model", "bouc-wen", str(path), "--json",
+    code, out, _ = run_cli(capsys, "identify", "--model", "bouc-wen", str(path), "--json",
                         "--fixed", "n", "A", "x0", "--initial", "alpha=70000", "--hessian", "exact")
     assert code == 0
     again = json.loads(out)
     assert set(again["fixed"]) == {"n", "A", "x0"}
     assert again["params"]["x0"] == BoucWen().params.x0  # held at the (thesis) initial value
-    code, _, err = _run(capsys, "identify", str(path), "--initial", "alpha=big")
+    code, _, err = run_cli(capsys, "identify", str(path), "--initial", "alpha=big")
     assert code == 2 and "not a number" in err
-    code, _, err = _run(capsys, "identify", str(path), "--fixed", "nonsense")
+    code, _, err = run_cli(capsys, "identify", str(path), "--fixed", "nonsense")
     assert code == 2 and "unknown bouc-wen parameter" in err
     bad = tmp_path / "bad.csv"
     bad.write_text("t,x\n1,2\n")
-    code, _, err = _run(capsys, "identify", str(bad))
+    code, _, err = run_cli(capsys, "identify", str(bad))
     assert code == 2 and "missing column" in err
 
 
@@ -188,7 +178,7 @@ def _raiser(exc):
 ])
 def test_internal_failure_exits_1_naming_the_step(capsys, monkeypatch, make_exc, step):
     monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(make_exc()))
-    code, _, err = _run(capsys, "simulate", "--duration", "1")
+    code, _, err = run_cli(capsys, "simulate", "--duration", "1")
     assert code == 1
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
@@ -200,7 +190,7 @@ def test_debug_prints_the_traceback_then_the_line(capsys, monkeypatch):
     from ocp.sim.simulate import SimulationError
 
     monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(SimulationError("non-finite values")))
-    code, _, err = _run(capsys, "simulate", "--duration", "1", "--debug")
+    code, _, err = run_cli(capsys, "simulate", "--duration", "1", "--debug")
     assert code == 1
     assert err.startswith("Traceback (most recent call last):") and "SimulationError" in err
     assert err.strip().splitlines()[-1] == ("semiactive: internal error while simulating: "
@@ -212,11 +202,11 @@ def test_failures_of_the_solvers_name_them(capsys, monkeypatch, tmp_path):
     from ocp.optimize.identify import IdentificationError
 
     monkeypatch.setattr("ocp.cli.commands.clairvoyant_bound", _raiser(BoundError("IPOPT Maximum_Iter")))
-    code, _, err = _run(capsys, "bound", "--duration", "1")
+    code, _, err = run_cli(capsys, "bound", "--duration", "1")
     assert code == 1 and err.startswith("semiactive: internal error while solving the "
                                         "clairvoyant bound: IPOPT Maximum_Iter")
     monkeypatch.setattr("ocp.cli.commands.identify_csv", _raiser(IdentificationError("Infeasible")))
-    code, _, err = _run(capsys, "identify", str(tmp_path / "any.csv"))
+    code, _, err = run_cli(capsys, "identify", str(tmp_path / "any.csv"))
     assert code == 1 and err.startswith("semiactive: internal error while identifying the "
                                         "damper parameters: Infeasible")
 
@@ -229,7 +219,7 @@ def test_failures_of_the_solvers_name_them(capsys, monkeypatch, tmp_path):
 ])
 def test_unusable_user_paths_are_bad_input(capsys, tmp_path, argv):
     (tmp_path / "file.txt").write_text("a file, not a folder")
-    code, _, err = _run(capsys, *[a.format(tmp=tmp_path) for a in argv])
+    code, _, err = run_cli(capsys, *[a.format(tmp=tmp_path) for a in argv])
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("semiactive: error: "), err
@@ -237,15 +227,15 @@ def test_unusable_user_paths_are_bad_input(capsys, tmp_path, argv):
 
 
 def test_bad_input_with_debug_still_exits_2(capsys):
-    code, _, err = _run(capsys, "simulate", "--set", "ms=-1", "--debug")
+    code, _, err = run_cli(capsys, "simulate", "--set", "ms=-1", "--debug")
     assert code == 2 and "Traceback" in err
     assert err.strip().splitlines()[-1].startswith("semiactive: error: ms must be positive")
 
 
 def test_interrupt_and_closed_pipe(capsys, monkeypatch):
     monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(KeyboardInterrupt()))
-    code, _, err = _run(capsys, "simulate")
+    code, _, err = run_cli(capsys, "simulate")
     assert code == 130 and err.strip() == "semiactive: interrupted"
     monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(BrokenPipeError(32, "Broken pipe")))
-    code, _, err = _run(capsys, "simulate")
+    code, _, err = run_cli(capsys, "simulate")
     assert code == 141 and err == ""

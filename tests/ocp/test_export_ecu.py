@@ -8,11 +8,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from controllers.base import Controller
 from models.roads import ISO8608Road
 from ocp import simulate
 from ocp.export import export_c, load_export
-from ocp.factory import CONTROLLERS, make_controller, make_vehicle
+from ocp.factory import compiled_laws, make_controller, make_vehicle
 from tests.conftest import EXPORT_RTOL
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
@@ -68,9 +67,7 @@ void free(void *p) { if (p) abort(); }
 def _compiled_laws():
     """Every compiled law of the factory on the quarter car, and a few on the Spencer car
     and the half car (the numeric MPCs have no C export)."""
-    _, acts = make_vehicle("quarter-car")
-    cases = [("quarter-car", "ideal", name) for name, make in CONTROLLERS.items()
-             if isinstance(make(acts), Controller)]
+    cases = [("quarter-car", "ideal", name) for name in compiled_laws()]
     assert len(cases) >= 14
     return cases + [("quarter-car", "spencer", "fuzzy"), ("quarter-car", "spencer", "lqr-output"),
                     ("half-car", "ideal", "skyhook-continuous")]

@@ -30,18 +30,9 @@ from ocp.cli import main
 from ocp.codegen import build
 from ocp.factory import make_controller, make_vehicle
 from ocp.sim.simulate import simulate
+from tests.ocp.cli_run import run_cli
 
 GiB = 2 ** 30
-
-
-def _run(capsys, *argv):
-    """Exit status (argparse's SystemExit included), stdout and stderr of one CLI call."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _one_error_line(err: str, prefix: str = "semiactive: error:") -> str:
@@ -66,7 +57,7 @@ def test_cli_refuses_a_run_too_large_for_memory(capsys, argv, words):
     blocked MPC's memory grows only linearly with its horizon: a 100 s prediction is refused
     for its length, before anything is built)."""
     start = time.perf_counter()
-    code, _, err = _run(capsys, "simulate", *argv)
+    code, _, err = run_cli(capsys, "simulate", *argv)
     assert code == 2
     line = _one_error_line(err)
     assert "memory" in line or "predicts" in line
@@ -280,7 +271,7 @@ def test_cli_internal_failure_is_not_reported_as_bad_input(capsys, tmp_path, mon
     """Before: every RuntimeError exited 2 as "semiactive: error: …". A missing compiler
     with --backend c is not a bad argument: exit 1, naming the step."""
     monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang
-    code, _, err = _run(capsys, "simulate", "--duration", "1", "--backend", "c",
+    code, _, err = run_cli(capsys, "simulate", "--duration", "1", "--backend", "c",
                         "--cache-dir", str(tmp_path))
     assert code == 1
     line = _one_error_line(err, "semiactive: internal error while compiling generated C code:")
@@ -305,7 +296,7 @@ def test_cli_internal_failure_is_not_reported_as_bad_input(capsys, tmp_path, mon
 def test_ignored_options_are_refused(capsys, argv, match):
     """Before: ``damper --model bingham --voltage 1.0`` printed a loop at 0 V, the ISO
     options were dropped for other roads, the bound ignored the integrator and backend."""
-    code, out, err = _run(capsys, *argv)
+    code, out, err = run_cli(capsys, *argv)
     assert code == 2 and not out
     assert match in _one_error_line(err)
 
@@ -317,7 +308,7 @@ def test_ignored_options_are_refused(capsys, argv, match):
      "--seed", "3", "--duration", "1", "--json"],
 ])
 def test_options_that_apply_still_work(capsys, argv):
-    code, out, err = _run(capsys, *argv)
+    code, out, err = run_cli(capsys, *argv)
     assert code == 0, err
     data = json.loads(out)
     if argv[0] == "damper":
@@ -325,12 +316,12 @@ def test_options_that_apply_still_work(capsys, argv):
 
 
 def test_spencer_damper_default_voltages(capsys):
-    code, out, _ = _run(capsys, "damper", "--model", "spencer", "--json")
+    code, out, _ = run_cli(capsys, "damper", "--model", "spencer", "--json")
     assert code == 0 and list(json.loads(out)["peak_force"]) == ["0", "0.75", "1.5", "2.25"]
 
 
 def test_negative_sine_amplitude_is_one_line(capsys):
-    code, _, err = _run(capsys, "simulate", "--road", "sine", "--amplitude", "-0.05")
+    code, _, err = run_cli(capsys, "simulate", "--road", "sine", "--amplitude", "-0.05")
     assert code == 2 and "amplitude must be non-negative" in _one_error_line(err)
 
 
@@ -341,7 +332,7 @@ def test_absurd_substeps_are_refused_with_the_largest_reasonable_count(capsys):
     compiler at 4 GB and growing; 10 000 substeps took 62 s and 1 GB). Now refused at
     once: steps below MIN_SUBSTEP are at round-off and only cost compile time."""
     start = time.perf_counter()
-    code, _, err = _run(capsys, "simulate", "--damper", "spencer", "--substeps", "100000",
+    code, _, err = run_cli(capsys, "simulate", "--damper", "spencer", "--substeps", "100000",
                         "--duration", "0.01")
     assert code == 2
     line = _one_error_line(err)
@@ -391,7 +382,7 @@ def test_bound_shows_ipopt_progress_unless_json(capsys, monkeypatch, tmp_path, a
         raise BoundError("stopped by the test")
 
     monkeypatch.setattr("ocp.cli.commands.clairvoyant_bound", fake_bound)
-    code, _, err = _run(capsys, *argv, "--duration", "1", "--plot", str(tmp_path / "f.png"))
+    code, _, err = run_cli(capsys, *argv, "--duration", "1", "--plot", str(tmp_path / "f.png"))
     assert code == 1 and "internal error while solving the clairvoyant bound" in err
     assert seen["progress"] is progress
 

@@ -30,6 +30,16 @@ def small(**changes) -> Sweep:
     return Sweep(**{**SMALL, **changes})
 
 
+def interrupt_after(n: int, done: list):
+    """An ``on_task`` callback: records each finished task's index in ``done`` and raises
+    KeyboardInterrupt (a Ctrl-C) once ``n`` are kept."""
+    def on_task(task, frame):
+        done.append(task.index)
+        if len(done) == n:
+            raise KeyboardInterrupt
+    return on_task
+
+
 @pytest.fixture(scope="module")
 def reference():
     """The undisturbed local run of :data:`SMALL`: what every other way must reproduce."""
@@ -85,14 +95,8 @@ def test_the_table_does_not_depend_on_the_task_split(reference):
 def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, reference, suffix):
     out = tmp_path / f"results{suffix}"
     done = []
-
-    def stop_after_three(task, frame):
-        done.append(task.index)
-        if len(done) == 3:
-            raise KeyboardInterrupt
-
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(small(), out=out, on_task=stop_after_three)
+        run_sweep(small(), out=out, on_task=interrupt_after(3, done))
     parts = sorted(p.name for p in (tmp_path / f"results{suffix}.parts").glob("task-*"))
     assert parts == [f"task-{i:05d}.parquet" for i in sorted(done)] and not out.exists()
     again = []

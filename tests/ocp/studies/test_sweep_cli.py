@@ -10,9 +10,9 @@ import time
 import pandas as pd
 import pytest
 
-from ocp.cli import main
 from ocp.studies.sweep import run_sweep
 from ocp.studies.sweep_store import read_table
+from tests.ocp.cli_run import run_cli
 from tests.ocp.studies.test_sweep import small
 
 #: the command line of ``tests.ocp.studies.test_sweep.SMALL``
@@ -21,18 +21,9 @@ SMALL_ARGS = ["sweep", "--controllers", "skyhook-continuous", "passive",
               "--seeds", "3", "--duration", "1", "--task-runs", "4"]
 
 
-def _run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def test_sweep_writes_the_table_and_the_front(capsys, tmp_path):
     out, plot = tmp_path / "r.csv", tmp_path / "front.png"
-    code, text, _ = _run(capsys, *SMALL_ARGS, "--out", str(out), "--plot", str(plot))
+    code, text, _ = run_cli(capsys, *SMALL_ARGS, "--out", str(out), "--plot", str(plot))
     assert code == 0
     assert text.startswith("36 runs (3 configurations x 12 roads) of 1 s")
     assert text.count("*") >= 4  # one front or more per road condition
@@ -43,7 +34,7 @@ def test_sweep_writes_the_table_and_the_front(capsys, tmp_path):
 
 
 def test_sweep_json_gives_the_points_and_the_bound(capsys):
-    code, text, _ = _run(capsys, *SMALL_ARGS, "--speeds", "20", "--seeds", "1",
+    code, text, _ = run_cli(capsys, *SMALL_ARGS, "--speeds", "20", "--seeds", "1",
                          "--road-classes", "B", "--bound", "--json")  # the last value counts
     assert code == 0
     data = json.loads(text)
@@ -68,7 +59,7 @@ def test_sweep_json_gives_the_points_and_the_bound(capsys):
     (["--road-classes", "C..A"], "FIRST..LAST"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, message):
-    code, _, err = _run(capsys, "sweep", "--controllers", "skyhook-continuous",
+    code, _, err = run_cli(capsys, "sweep", "--controllers", "skyhook-continuous",
                         "--duration", "1", *argv)
     assert code == 2 and message in err and err.count("\n") == 1
 
@@ -78,7 +69,7 @@ def test_parts_of_another_sweep_exit_2(capsys, tmp_path):
     parts = tmp_path / "r.parquet.parts"
     parts.mkdir()
     (parts / "sweep.json").write_text(json.dumps({"version": 1, "sweep": {"seeds": [9]}}))
-    code, _, err = _run(capsys, *SMALL_ARGS, "--out", str(out))
+    code, _, err = run_cli(capsys, *SMALL_ARGS, "--out", str(out))
     assert code == 2 and "holds the parts of another sweep" in err
 
 

@@ -12,7 +12,7 @@ pytest.importorskip("distributed")
 
 from ocp.studies.backends import DaskBackend  # noqa: E402
 from ocp.studies.sweep import run_sweep  # noqa: E402
-from tests.ocp.studies.test_sweep import small  # noqa: E402
+from tests.ocp.studies.test_sweep import interrupt_after, small  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -46,15 +46,8 @@ def test_dask_gives_the_local_table(cluster, reference):
 
 def test_interrupted_on_dask_resumes_locally_to_the_same_table(cluster, reference, tmp_path):
     out = tmp_path / "r.parquet"
-    done = []
-
-    def stop_after_two(task, frame):
-        done.append(task.index)
-        if len(done) == 2:
-            raise KeyboardInterrupt
-
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(small(), backend=cluster, out=out, on_task=stop_after_two)
+        run_sweep(small(), backend=cluster, out=out, on_task=interrupt_after(2, []))
     # the scheduler's CRITICAL lines about the cancelled tasks' messages stay unprinted
     assert not logging.getLogger("distributed.scheduler").isEnabledFor(logging.CRITICAL)
     assert len(list((tmp_path / "r.parquet.parts").glob("task-*.parquet"))) == 2
