@@ -12,10 +12,19 @@ samples padded by the horizon with the last one, with preview; else ``None``): b
 :func:`ocp.codegen.mpc.compiled_step_factory` makes the same step as compiled C (OSQP's
 code generation), for a caller in ``ocp`` to inject — controllers never import ``ocp``.
 
-**MR dampers.** With an MR damper (Spencer's, with a voltage input) the constraints are its
-force band (:mod:`controllers.mpc.mr_band`): the first block's from the damper's observed
-state, the later blocks' from the damping its filtered voltage can reach by then; the
-demand goes through the damper's inverse model as every demand does.
+**Damping floor.** An actuator that cannot damp less than ``b_min > 0`` is predicted as a
+passive damper ``b_min`` plus the controllable excess (:func:`~controllers.mpc.prediction.
+with_floor`): the QP decides the excess in ``−[0, b_max − b_min]·v̄``, a box that holds 0
+where the predicted velocity changes sign; the demand is the excess minus the floor's
+force ``b_min v``.
+
+**MR dampers.** With an MR damper (Spencer's, with a voltage input; ``mr_band``, the
+default) the MPC designs for what the damper delivers, not for the actuator's nominal
+range: its quasi-static range (:func:`~controllers.mpc.mr_band.quasi_static_range`: the
+0 V damping is the floor) and its force band (:mod:`controllers.mpc.mr_band`): the first
+block's from the damper's observed state, the later blocks' from the damping its filtered
+voltage can reach by then. The demand goes through the damper's inverse model as every
+demand does.
 
 **Fallback.** A sample whose QP OSQP did not solve uses the LQR of the same cost
 (``u = −K_f d``); :meth:`MPC.fallback_count` counts them. Whatever the MPC demands, the
@@ -29,10 +38,10 @@ import numpy as np
 
 from controllers.base import NumericController
 from controllers.mpc.grid import block_lengths
-from controllers.mpc.mr_band import MRBand
+from controllers.mpc.mr_band import MRBand, quasi_static_range
 from controllers.mpc.osqp_step import OSQPStep, osqp_settings
 from controllers.mpc.prediction import (PredictionModel, condensed_qp, problem_bytes, road_map,
-                                        terminal_weight)
+                                        terminal_weight, with_floor)
 from controllers.mpc.settings import MPCSettings
 from controllers.ride_cost import wk_augmented
 from models._validation import check_memory
@@ -122,15 +131,21 @@ class MPC(NumericController):
                              f"time): use a horizon <= {int(MAX_PREDICTION / dt)}")
         check_memory(f"{self.label}'s condensed QP", self.memory_bytes(vehicle, dt),
                      "use fewer blocks or a shorter horizon")
-        model = self.prediction_model(vehicle, dt)
+        # an MR damper with a voltage input: designed for its quasi-static range, its force
+        # band from its observed state
+        mr = [s.mr_band and getattr(a, "continuous", False) and a.controllable
+              for a in actuators]
+        ranges = np.array([quasi_static_range(a) if is_mr else (a.b_min, a.b_max)
+                           for a, is_mr in zip(actuators, mr)])
+        self._floor = ranges[:, 0]
+        model, W, R = with_floor(self.prediction_model(vehicle, dt), cost.weights(vehicle),
+                                 cost.R(vehicle.nu), self._floor)
         lengths = block_lengths(s.horizon, s.blocks)
         decay = s.road_model.decay(dt) if s.road_model is not None else None
-        W = cost.weights(vehicle)
-        P, K = terminal_weight(model, W, cost.R(vehicle.nu), decay)
+        P, K = terminal_weight(model, W, R, decay)
         mean = s.road_model.mean_prediction(dt, s.horizon) if decay is not None else None
-        problem = condensed_qp(model, W, cost.R(vehicle.nu), lengths,
-                               road_map(s.horizon, s.preview, mean), P, K,
-                               [a.b_min for a in actuators], [a.b_max for a in actuators])
+        problem = condensed_qp(model, W, R, lengths, road_map(s.horizon, s.preview, mean), P, K,
+                               np.zeros(vehicle.nu), ranges[:, 1] - self._floor)
         self.problem = problem
         road = np.asarray(road_samples, dtype=float)
         # the window w_k … w_{k+N} at every k: the road padded with its last sample
@@ -138,25 +153,25 @@ class MPC(NumericController):
             else None
         self.backend = self.step_factory(problem, osqp_settings(s.eps, s.max_iter),
                                          s.refinements, self._road)
-        # an MR damper with a voltage input: its force band from its observed state
-        mr = s.mr_band and any(getattr(a, "continuous", False) and a.controllable
-                               for a in actuators)
-        self._mr = MRBand(vehicle, actuators, dt, lengths) if mr else None
+        self._mr = MRBand(vehicle, actuators, dt, lengths) if any(mr) else None
         self._xf = np.zeros(model.nx - vehicle.nx)  # Wk filter states (if any)
         self._cv0 = model.cv[:, :vehicle.nx]
-        self._limits = (np.array([a.b_min for a in actuators]),
-                        np.array([a.b_max for a in actuators]))
+        self._limits = (ranges[:, 0], ranges[:, 1])
         self.solve_times, self._fallbacks = [], 0
 
     def step(self, k: int, x: np.ndarray, w: float) -> np.ndarray:
         start = time.perf_counter()
         state = np.concatenate([x, self._xf]) if self._wk else x
+        floor_force = self._floor * (self._cv0 @ x)   # −u of the floor (with_floor)
         band = None
         if self._mr is not None:
             unit, nu = self.problem.unit, self.problem.nu
             first_lo, first_hi, b_lo, b_hi = self._mr.bounds(x)
-            band = (first_lo / unit[:nu], first_hi / unit[:nu], b_lo / unit, b_hi / unit)
-        u, solved = self.backend(state, k, w, band)
+            floor = np.tile(self._floor, len(unit) // nu)
+            band = ((first_lo + floor_force) / unit[:nu], (first_hi + floor_force) / unit[:nu],
+                    np.maximum(b_lo - floor, 0.0) / unit, np.maximum(b_hi - floor, 0.0) / unit)
+        excess, solved = self.backend(state, k, w, band)
+        u = excess - floor_force
         if self._mr is not None:
             self._mr.applied(u)
         if not solved:

@@ -32,7 +32,7 @@ import numpy as np
 
 from models.dampers.spencer import Spencer
 
-__all__ = ["equivalent_damping", "MRBand", "REFERENCE_STROKE"]
+__all__ = ["equivalent_damping", "quasi_static_range", "MRBand", "REFERENCE_STROKE"]
 
 #: the stroke the equivalent damping is defined on: Spencer's validation stroke
 #: (amplitude [m], frequency [Hz])
@@ -57,6 +57,13 @@ def equivalent_damping(actuator, u_f, stroke=REFERENCE_STROKE):
     yield_force, viscous = c1 * alpha * z0 / (c0 + c1), c0 * c1 / (c0 + c1)
     omega = 2.0 * math.pi * frequency
     return actuator.force_scale * (viscous + 4.0 * yield_force / (math.pi * omega * amplitude))
+
+
+def quasi_static_range(actuator) -> tuple:
+    """``(b_eq(0 V), b_eq(v_max))`` [N·s/m]: the damping range an MR damper spans
+    quasi-statically (:func:`equivalent_damping` at its voltage range's ends)."""
+    v_max = actuator.damper.voltage_range[1]
+    return float(equivalent_damping(actuator, 0.0)), float(equivalent_damping(actuator, v_max))
 
 
 class MRBand:

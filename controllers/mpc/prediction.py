@@ -34,11 +34,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
+from scipy.linalg import block_diag, solve_discrete_are
 
 from controllers.mpc.grid import shift_matrix
 
-__all__ = ["FORCE_SCALE", "PredictionModel", "MPCProblem", "condensed_prediction",
+__all__ = ["FORCE_SCALE", "PredictionModel", "MPCProblem", "condensed_prediction", "with_floor",
            "road_map", "terminal_weight", "condensed_qp", "problem_bytes"]
 
 FORCE_SCALE = 1e3  # N per QP unit: decision variables are forces in kN
@@ -170,6 +170,36 @@ def condensed_prediction(phi, bd, l0, l1, n: int):
         Sw[k + 1][:, k] += l0[:, 0]
         Sw[k + 1][:, k + 1] += l1[:, 0]
     return Sx, Su, Sw
+
+
+def with_floor(model: PredictionModel, W, R, floor):
+    """The model and weights with each force's damping floor folded in as passive damping.
+
+    A damper that cannot damp less than ``b_min`` (an MR damper's off state, an ideal
+    actuator with ``b_min > 0``) is a passive damper ``b_min`` plus a controllable excess
+    ``u' = u + b_min v``, ``v = Cv x``, that lies in ``−[0, b_max − b_min]·v``. With the
+    excess as the decision, held over each sample::
+
+        Φ' = Φ − Bd B0,   Cz' = Cz − Dz B0,   B0 = diag(b_min) Cv,
+
+    and the force weight on the whole force ``u = u' − B0 x`` becomes the output rows
+    ``[−B0, I]`` weighted by ``R`` (the returned force weight is 0). The exact sampled model
+    of the same car, not an approximation; what changes is the dissipative box: around a
+    predicted sign change of ``v̄`` it holds ``u' = 0`` (the floor's own force) where the
+    box ``[−b_max v̄, −b_min v̄]`` on ``u`` would exclude every force of the other sign.
+
+    Returns ``(model, W, R)`` unchanged when every floor is 0.
+    """
+    floor = np.asarray(floor, dtype=float)
+    if not np.any(floor):
+        return model, W, R
+    m, nu = model, model.nu
+    B0 = floor[:, None] * m.cv
+    folded = PredictionModel(
+        phi=m.phi - m.bd @ B0, bd=m.bd, l0=m.l0, l1=m.l1,
+        cz=np.vstack([m.cz - m.dz @ B0, -B0]), dz=np.vstack([m.dz, np.eye(nu)]),
+        ez=np.vstack([m.ez, np.zeros((nu, m.ez.shape[1]))]), cv=m.cv, e=m.e)
+    return folded, block_diag(W, R), np.zeros_like(R)
 
 
 def road_map(n: int, preview: bool, mean: np.ndarray | None = None) -> np.ndarray | None:

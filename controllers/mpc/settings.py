@@ -47,10 +47,11 @@ class MPCSettings:
         the prediction model, and the controller runs the filter on the acceleration it
         computes with the force the actuator delivers.
     mr_band : bool
-        With an MR damper, constrain its force to what it can deliver from its observed
-        state (:mod:`controllers.mpc.mr_band`); default ``False``, the nominal
-        ``[b_min, b_max]`` of the ideal actuator: on the Spencer car the band makes the
-        preview MPC's comfort worse, not better (``benchmarks/bench_mpc_mr.py``).
+        With an MR damper, design for what it can deliver: its quasi-static damping range
+        (the 0 V damping as the floor) and its force band from its observed state
+        (:mod:`controllers.mpc.mr_band`); default ``True``. ``False`` designs for the
+        actuator's nominal ``[b_min, b_max]``, as the clipped laws do (on the Spencer car
+        markedly worse: ``benchmarks/bench_mpc_mr.py``). No effect without an MR damper.
     """
 
     horizon: int = 500
@@ -62,7 +63,7 @@ class MPCSettings:
     max_iter: int = 200
     eps: float = 1e-4
     weighting: str = "none"
-    mr_band: bool = False
+    mr_band: bool = True
 
     def __post_init__(self):
         for name, lo in (("horizon", 1), ("blocks", 1), ("refinements", 0), ("max_iter", 1)):

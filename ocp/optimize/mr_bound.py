@@ -6,7 +6,7 @@ can be set anywhere in ``[b_min, b_max]`` at every sample. An MR damper (Spencer
 gives at 0 V and at the top voltage, from its internal state. Here each MR damper is
 replaced by the ideal damper spanning its **quasi-static band**, the equivalent viscous
 dampings at 0 V and at the top voltage
-(:func:`controllers.mpc.mr_band.equivalent_damping`: saturated hysteresis, Spencer's
+(:func:`controllers.mpc.mr_band.quasi_static_range`: saturated hysteresis, Spencer's
 validation stroke), and the bound of that car is solved on the same road, sample time
 and cost.
 
@@ -17,7 +17,7 @@ beat it, and :func:`mr_bound`'s users should check, as ``bench_mpc_mr.py`` does)
 """
 from __future__ import annotations
 
-from controllers.mpc.mr_band import equivalent_damping
+from controllers.mpc.mr_band import quasi_static_range
 from models.actuators.ideal import SemiActiveActuator
 from ocp.optimize.bound import BoundResult, clairvoyant_bound
 
@@ -36,9 +36,8 @@ def mr_band_actuators(actuators) -> tuple:
     out, found = [], False
     for a in actuators:
         if getattr(a, "continuous", False) and a.controllable:
-            v_max = a.damper.voltage_range[1]
-            out.append(SemiActiveActuator(b_min=float(equivalent_damping(a, 0.0)),
-                                          b_max=float(equivalent_damping(a, v_max))))
+            b_min, b_max = quasi_static_range(a)
+            out.append(SemiActiveActuator(b_min=b_min, b_max=b_max))
             found = True
         else:
             out.append(a)

@@ -1,10 +1,11 @@
 """The MPC with an MR damper: the equivalent damping against the simulated hysteresis loop,
 the observer against the car's own inverse model, the band as the QP's constraint, the
-compiled step with the band, and the MR bound as a yardstick."""
+compiled step with the band, the MR bound as a yardstick, and the MR-aware design against
+the nominal one."""
 import numpy as np
 import pytest
 
-from controllers import FuzzyController, Passive
+from controllers import FuzzyController, OutputLQR, Passive
 from controllers.mpc import MPC, MPCSettings
 from controllers.mpc.mr_band import MRBand, equivalent_damping
 from models.actuators.ideal import SemiActiveActuator
@@ -18,6 +19,7 @@ from ocp.optimize.mr_bound import mr_band_actuators, mr_bound
 from ocp.sim.damper import hysteresis_loop
 from ocp.sim.metrics import ride_cost_of
 from ocp.sim.simulate import simulate
+from ocp.studies.compare import gain_fraction
 
 #: quasi-static saturated-hysteresis formula vs the simulated loop's energy per cycle:
 #: measured 0.08 % (0 V) and 0.3 % (2.25 V)
@@ -85,10 +87,10 @@ def test_compiled_step_with_the_band_equals_the_reference(mr_car, tmp_path):
     assert np.max(np.abs(u["c"] - u["py"])) <= 0.1  # N: OSQP's tolerance (tests/ocp)
 
 
-def test_the_band_is_for_spencer_and_off_by_default(mr_car):
+def test_the_band_is_for_spencer_and_on_by_default(mr_car):
     car, _ = mr_car
     bw = (MRDamperActuator(BoucWen(), 0.5),)
-    assert MPCSettings().mr_band is False
+    assert MPCSettings().mr_band is True
     with pytest.raises(ValueError, match="Spencer's damper"):
         MRBand(car, (MRDamperActuator(_VoltageBoucWen(), 0.5),), 1e-3, np.ones(5, int))
     with pytest.raises(ValueError, match="no MR damper with a voltage input"):
@@ -118,3 +120,21 @@ def test_mr_bound_is_the_bound_of_the_quasi_static_band_and_below_the_controller
         assert bound.objective < ride_cost_of(r, bound.cost, car), c.label
     with pytest.raises(ValueError, match="needs an MR damper"):
         mr_bound(road, car, car.default_actuators(), **kw)
+
+
+@pytest.mark.slow
+def test_mr_aware_mpc_beats_the_nominal_design_and_clipped_lqr(mr_car):
+    """ISO C seed 1, 10 s. Measured RMS body acceleration over the 0 V car's: the
+    MR-aware preview MPC (the default) 0.832, the same MPC designed for the nominal
+    0–4000 N·s/m (``mr_band=False``) 0.909, clipped LQR 0.880, the MR bound 0.794: the
+    MPC's share of the MR bound's gain 0.82 in RMS body acceleration."""
+    car, acts = mr_car
+    road = ISO8608Road(seed=1)
+    runs = {name: simulate(road, car, c, actuators=acts) for name, c in (
+        ("passive", Passive()), ("mpc", MPC(MPCSettings(preview=True))),
+        ("nominal", MPC(MPCSettings(preview=True, mr_band=False))), ("lqr", OutputLQR()))}
+    acc = {k: r.metrics["rms_body_acc"] for k, r in runs.items()}
+    assert acc["mpc"] < acc["lqr"] < acc["nominal"] < acc["passive"]
+    bound = mr_bound(road, car, acts, dt=1e-3)
+    assert gain_fraction(runs["mpc"], runs["passive"], bound, "rms_body_acc") >= 0.75
+    assert runs["mpc"].info["fallbacks"] == 0
