@@ -6,10 +6,12 @@ their share of the MR bound's gain.
 with the ideal actuator (``bs`` = 1000, b = 0 … 4000 N·s/m); ISO 8608 class C at 20 m/s,
 seeds ``--seeds`` (default 0–4), ``--duration`` s (default 10) at dt = 1 ms.
 
-Controllers: FLC, clipped LQR, H2 clipped, the preview MPC with the nominal range (the
-default, ``mr_band=False``), the preview MPC constrained by the MR damper's force band
-from its observed state (``mr_band=True``), and the preview MPC of the previous design
-(N = 20, unblocked).
+Controllers: FLC, clipped LQR, H2 clipped, the MPC without preview (ISO road model), the
+preview MPC as it designs for an MR damper by default (``mr_band=True``: the damper's
+quasi-static range with its 0 V damping as the floor, the force band from its observed
+state), the same preview MPC designed for the nominal 0–4000 N·s/m (``mr_band=False``, as
+the clipped laws are), and the preview MPC where issue 11 started (N = 20, unblocked,
+nominal range). On the ideal car ``mr_band`` has no effect.
 
 * **kept** = ``(1 − a_MR/a_MR,passive) / (1 − a_ideal/a_ideal,passive)``: the share of the
   ideal actuator's comfort gain (RMS body acceleration) the controller keeps on the MR car;
@@ -38,6 +40,7 @@ from controllers import FuzzyController, OutputLQR, Passive  # noqa: E402
 from controllers.h2 import H2Controller  # noqa: E402
 from controllers.mpc import MPC, MPCSettings  # noqa: E402
 from controllers.ride_cost import RideCost  # noqa: E402
+from controllers.road_model import ISORoadModel  # noqa: E402
 from models.roads import ISO8608Road  # noqa: E402
 from models.vehicles import QuarterCar  # noqa: E402
 from ocp import gain_fraction, ride_cost_of, simulate  # noqa: E402
@@ -51,9 +54,12 @@ DT = 1e-3
 def controllers(factory, grids=()):
     """The controllers by name; ``grids``: further preview MPCs, ``(horizon, blocks)``."""
     out = {"FLC": FuzzyController(), "clipped LQR": OutputLQR(), "H2 clipped": H2Controller(),
-           "preview MPC (nominal range)": MPC(MPCSettings(preview=True), factory),
-           "preview MPC (MR band)": MPC(MPCSettings(preview=True, mr_band=True), factory),
-           "preview MPC N = 20 (before)": MPC(MPCSettings(horizon=20, preview=True), factory)}
+           "MPC, ISO road (no preview)": MPC(MPCSettings(road_model=ISORoadModel()), factory),
+           "preview MPC (MR-aware, default)": MPC(MPCSettings(preview=True), factory),
+           "preview MPC (nominal range)": MPC(MPCSettings(preview=True, mr_band=False),
+                                              factory),
+           "preview MPC N = 20, nominal (start)": MPC(
+               MPCSettings(horizon=20, preview=True, mr_band=False), factory)}
     for n, b in grids:
         out[f"preview MPC N = {n}, {b} blocks"] = MPC(
             MPCSettings(horizon=n, blocks=b, preview=True), factory)
@@ -105,7 +111,9 @@ def main(argv=None) -> int:
                     "frac_cost": gain_fraction(r_mr, p_mr, bound, "cost"),
                     "frac_acc": gain_fraction(r_mr, p_mr, bound, "rms_body_acc"),
                     "above_bound": ride_cost_of(r_mr, cost, mr_car) > bound.objective,
-                    "fallbacks": r_mr.info["fallbacks"]}
+                    "fallbacks": r_mr.info["fallbacks"],
+                    "step_median_us": 1e6 * r_mr.info.get("solve_time_median", float("nan")),
+                    "step_p99_us": 1e6 * r_mr.info.get("solve_time_p99", float("nan"))}
             entry["controllers"][name] = cell
             rows.append((seed, name, f"{a_ideal:.3f}", f"{a_mr:.3f}", f"{cell['tyre_mr']:.3f}",
                          f"{cell['kept']:.2f}", f"{cell['frac_cost']:.3f}",
@@ -124,6 +132,14 @@ def main(argv=None) -> int:
     print("\nmean over seeds: " + "; ".join(
         f"{n} kept {sum(e['controllers'][n]['kept'] for e in report.values()) / len(report):.2f}"
         for n in names))
+    steps = [(n, [e["controllers"][n] for e in report.values()]) for n in names
+             if "MPC" in n]
+    print("MPC step on the MR car (observer, band and QP), median / p99 over the seeds' "
+          "medians / p99s: " + "; ".join(
+              f"{n} {min(c['step_median_us'] for c in cells):.0f}–"
+              f"{max(c['step_median_us'] for c in cells):.0f} / "
+              f"{min(c['step_p99_us'] for c in cells):.0f}–"
+              f"{max(c['step_p99_us'] for c in cells):.0f} µs" for n, cells in steps))
     facts["wall_s"] = round(time.perf_counter() - wall, 1)
     print(f"total wall time {facts['wall_s']:.0f} s")
     if args.json:

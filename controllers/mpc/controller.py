@@ -153,7 +153,8 @@ class MPC(NumericController):
             else None
         self.backend = self.step_factory(problem, osqp_settings(s.eps, s.max_iter),
                                          s.refinements, self._road)
-        self._mr = MRBand(vehicle, actuators, dt, lengths) if any(mr) else None
+        self._mr = MRBand(vehicle, actuators, dt, lengths, self._floor, problem.unit) \
+            if any(mr) else None
         self._xf = np.zeros(model.nx - vehicle.nx)  # Wk filter states (if any)
         self._cv0 = model.cv[:, :vehicle.nx]
         self._limits = (ranges[:, 0], ranges[:, 1])
@@ -162,16 +163,9 @@ class MPC(NumericController):
     def step(self, k: int, x: np.ndarray, w: float) -> np.ndarray:
         start = time.perf_counter()
         state = np.concatenate([x, self._xf]) if self._wk else x
-        floor_force = self._floor * (self._cv0 @ x)   # −u of the floor (with_floor)
-        band = None
-        if self._mr is not None:
-            unit, nu = self.problem.unit, self.problem.nu
-            first_lo, first_hi, b_lo, b_hi = self._mr.bounds(x)
-            floor = np.tile(self._floor, len(unit) // nu)
-            band = ((first_lo + floor_force) / unit[:nu], (first_hi + floor_force) / unit[:nu],
-                    np.maximum(b_lo - floor, 0.0) / unit, np.maximum(b_hi - floor, 0.0) / unit)
+        band = self._mr.bounds(x) if self._mr is not None else None
         excess, solved = self.backend(state, k, w, band)
-        u = excess - floor_force
+        u = excess - self._floor * (self._cv0 @ x)  # the floor's force (with_floor)
         if self._mr is not None:
             self._mr.applied(u)
         if not solved:

@@ -70,8 +70,15 @@ class MRBand:
     """Observer and force band of the MR dampers of a vehicle (module docstring).
 
     Two CasADi functions per sample, evaluated in the virtual machine through buffers
-    bound to numpy arrays (no conversion per call): ``pre`` (observer step and first-block
-    band) before the QP, ``post`` (the commands the car's inverse model sends) after it.
+    bound to numpy arrays (no conversion per call): ``pre`` (observer step and the band of
+    every decision) before the QP, ``post`` (the commands the car's inverse model sends)
+    after it.
+
+    The band is the QP's (:meth:`~controllers.mpc.prediction.MPCProblem.bounds`): of the
+    force *in excess of the floor* (:func:`~controllers.mpc.prediction.with_floor`), in
+    QP units — the first block's interval ``(F + b_floor v)/unit`` and each later
+    block's damping range ``(b − b_floor)/unit``; a force without an MR damper keeps its
+    actuator's range.
 
     Parameters
     ----------
@@ -79,6 +86,10 @@ class MRBand:
         As :meth:`controllers.mpc.MPC.start`.
     lengths : ndarray
         The MPC's block lengths [samples].
+    floor : array_like
+        The damping floor [N·s/m] of each force, as folded into the prediction.
+    unit : ndarray
+        Newtons per QP unit of each decision (:class:`~controllers.mpc.prediction.MPCProblem`).
     substeps : int
         Observer steps per sample.
 
@@ -89,7 +100,8 @@ class MRBand:
         quasi-static model is Spencer's).
     """
 
-    def __init__(self, vehicle, actuators, dt: float, lengths, substeps: int = 10):
+    def __init__(self, vehicle, actuators, dt: float, lengths, floor, unit,
+                 substeps: int = 10):
         self.mr = [i for i, a in enumerate(actuators)
                    if getattr(a, "continuous", False) and a.controllable]
         if not self.mr:
@@ -99,23 +111,19 @@ class MRBand:
                 raise ValueError(f"the MPC's MR force band models Spencer's damper, not "
                                  f"{actuators[i].damper.name}")
         self.actuators, self.nu = actuators, vehicle.nu
-        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-        self._reach = np.array([np.exp(-actuators[i].damper.params.eta * dt * (starts + 1.0))
-                                for i in self.mr]).T                     # (blocks, m)
-        self._v_max = np.array([actuators[i].damper.params.v_max for i in self.mr])
-        ends = np.array([[a.b_min, a.b_max] for a in actuators])
-        self._b_lo = np.tile(ends[:, 0], (len(lengths), 1))
-        self._b_hi = np.tile(ends[:, 1], (len(lengths), 1))
-        self._ends, self._cv = ends, vehicle.damper_velocity_matrix()
-        pre, post = self._functions(vehicle, actuators, dt, substeps)
-        m, nx = len(self.mr), vehicle.nx
+        pre, post = self._functions(vehicle, actuators, dt, np.asarray(lengths, dtype=int),
+                                    np.asarray(floor, dtype=float),
+                                    np.asarray(unit, dtype=float), substeps)
+        m, nx, nu, nz = len(self.mr), vehicle.nx, vehicle.nu, len(unit)
         self.z = np.zeros(3 * m)
         self._x_prev, self._x, self._cmd = np.zeros(nx), np.zeros(nx), np.zeros(m)
-        self._started, self._u = np.zeros(1), np.zeros(vehicle.nu)
-        self._z_next, self._lo, self._hi, self._uf = (np.zeros(3 * m), np.zeros(m),
-                                                      np.zeros(m), np.zeros(m))
+        self._started, self._u = np.zeros(1), np.zeros(nu)
+        self._z_next, self._lo, self._hi = np.zeros(3 * m), np.zeros(m), np.zeros(m)
+        self._band = np.zeros(2 * (nu + nz))
+        b = self._band
+        self.band = (b[:nu], b[nu:2 * nu], b[2 * nu:2 * nu + nz], b[2 * nu + nz:])
         self._pre = self._bind(pre, (self.z, self._x_prev, self._x, self._cmd, self._started),
-                               (self._z_next, self._lo, self._hi, self._uf))
+                               (self._z_next, self._band, self._lo, self._hi))
         self._post = self._bind(post, (self._u, self._x, self.z), (self._cmd,))
         self.reset()
 
@@ -129,15 +137,22 @@ class MRBand:
             buffer.set_res(i, memoryview(r))
         return buffer, trigger
 
-    def _functions(self, vehicle, actuators, dt, substeps):
-        """``pre(z, x_prev, x, cmd, started) -> (z_next, first_lo, first_hi, u_f)`` and
-        ``post(u, x, z) -> cmd`` over every MR damper."""
-        m, nx = len(self.mr), vehicle.nx
+    def _functions(self, vehicle, actuators, dt, lengths, floor, unit, substeps):
+        """``pre(z, x_prev, x, cmd, started) -> (z_next, band, first_lo, first_hi)``
+        (``band`` in QP units, ``first_lo``/``first_hi`` the MR dampers' first-block car
+        forces [N]) and ``post(u, x, z) -> cmd`` over every MR damper."""
+        m, nx, nu = len(self.mr), vehicle.nx, vehicle.nu
         z, x_prev, x = ca.SX.sym("z", 3 * m), ca.SX.sym("x_prev", nx), ca.SX.sym("x", nx)
-        cmd, started, u = ca.SX.sym("cmd", m), ca.SX.sym("started"), ca.SX.sym("u", vehicle.nu)
+        cmd, started, u = ca.SX.sym("cmd", m), ca.SX.sym("started"), ca.SX.sym("u", nu)
         s0, v0 = vehicle.damper_stroke(x_prev), vehicle.damper_velocity(x_prev)
         s1, v1 = vehicle.damper_stroke(x), vehicle.damper_velocity(x)
-        z_next, lo, hi, ufs, cmds = [], [], [], [], []
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        # per decision (block-major): the damping range of the excess over the floor
+        b_lo = [[0.0] * nu for _ in lengths]
+        b_hi = [[a.b_max - a.b_min for a in actuators] for _ in lengths]
+        first = [(ca.fmin(0.0, -h * v1[i]), ca.fmax(0.0, -h * v1[i]))
+                 for i, h in enumerate(b_hi[0])]
+        z_next, lo, hi, cmds = [], [], [], []
         for j, i in enumerate(self.mr):
             act, zj = actuators[i], z[3 * j:3 * j + 3]
             observed = _observe(act, dt, substeps, zj, s0[i], v0[i], s1[i], v1[i], cmd[j])
@@ -149,11 +164,19 @@ class MRBand:
             z_next.append(zn)
             lo.append(ca.fmin(*forces))
             hi.append(ca.fmax(*forces))
-            ufs.append(zn[2])
+            first[i] = (lo[-1] + floor[i] * v1[i], hi[-1] + floor[i] * v1[i])
+            for blk, k in enumerate(starts):
+                reach = math.exp(-p.eta * dt * (k + 1.0))  # of u_f by the block's start
+                b_lo[blk][i] = ca.fmax(equivalent_damping(act, zn[2] * reach) - floor[i], 0.0)
+                b_hi[blk][i] = ca.fmax(equivalent_damping(
+                    act, zn[2] * reach + p.v_max * (1.0 - reach)) - floor[i], 0.0)
             cmds.append(act.command(u[i], s1[i], v1[i], zj, dt))
+        band = ca.vertcat(*[f[0] for f in first], *[f[1] for f in first],
+                          *[b for row in b_lo for b in row],
+                          *[b for row in b_hi for b in row]) \
+            / np.concatenate([unit[:nu], unit[:nu], unit, unit])
         pre = ca.Function("mr_pre", [z, x_prev, x, cmd, started],
-                          [ca.vertcat(*z_next), ca.vertcat(*lo), ca.vertcat(*hi),
-                           ca.vertcat(*ufs)])
+                          [ca.vertcat(*z_next), band, ca.vertcat(*lo), ca.vertcat(*hi)])
         post = ca.Function("mr_post", [u, x, z], [ca.vertcat(*cmds)])
         return pre, post
 
@@ -163,23 +186,13 @@ class MRBand:
         self._started[0] = 0.0
 
     def bounds(self, x: np.ndarray):
-        """``(first_lo, first_hi, b_lo, b_hi)`` at the measured state ``x``: the car-force
-        interval [N] of the first block per force, and the damping range [N·s/m] per block
-        and force (block-major; non-MR forces keep their actuator's range). Advances the
-        observer."""
+        """The band ``(first_lo, first_hi, b_lo, b_hi)`` in QP units at the measured state
+        ``x`` (class docstring; views of one array, overwritten by the next call). Advances
+        the observer."""
         self._x[:] = x
         self._pre[1]()
         self.z[:] = self._z_next
-        v = self._cv @ x
-        first_lo = np.minimum(-self._ends[:, 0] * v, -self._ends[:, 1] * v)
-        first_hi = np.maximum(-self._ends[:, 0] * v, -self._ends[:, 1] * v)
-        first_lo[self.mr], first_hi[self.mr] = self._lo, self._hi
-        b_lo, b_hi = self._b_lo.copy(), self._b_hi.copy()
-        for j, i in enumerate(self.mr):
-            act, reach, uf = self.actuators[i], self._reach[:, j], self._uf[j]
-            b_lo[:, i] = equivalent_damping(act, uf * reach)
-            b_hi[:, i] = equivalent_damping(act, uf * reach + self._v_max[j] * (1.0 - reach))
-        return first_lo, first_hi, b_lo.ravel(), b_hi.ravel()
+        return self.band
 
     def applied(self, u: np.ndarray) -> None:
         """Record the demand ``u`` [N] sent this sample: the commands the car's inverse

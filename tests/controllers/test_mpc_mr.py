@@ -92,9 +92,10 @@ def test_the_band_is_for_spencer_and_on_by_default(mr_car):
     bw = (MRDamperActuator(BoucWen(), 0.5),)
     assert MPCSettings().mr_band is True
     with pytest.raises(ValueError, match="Spencer's damper"):
-        MRBand(car, (MRDamperActuator(_VoltageBoucWen(), 0.5),), 1e-3, np.ones(5, int))
+        MRBand(car, (MRDamperActuator(_VoltageBoucWen(), 0.5),), 1e-3, np.ones(5, int), [0.0],
+               np.ones(5))
     with pytest.raises(ValueError, match="no MR damper with a voltage input"):
-        MRBand(car, bw, 1e-3, np.ones(5, int))
+        MRBand(car, bw, 1e-3, np.ones(5, int), [0.0], np.ones(5))
 
 
 class _VoltageBoucWen(BoucWen):
