@@ -149,7 +149,7 @@ class MRBand:
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         # per decision (block-major): the damping range of the excess over the floor
         b_lo = [[0.0] * nu for _ in lengths]
-        b_hi = [[a.b_max - a.b_min for a in actuators] for _ in lengths]
+        b_hi = [[a.b_max - f for a, f in zip(actuators, floor)] for _ in lengths]
         first = [(ca.fmin(0.0, -h * v1[i]), ca.fmax(0.0, -h * v1[i]))
                  for i, h in enumerate(b_hi[0])]
         z_next, lo, hi, cmds = [], [], [], []
