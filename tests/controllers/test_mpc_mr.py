@@ -139,3 +139,29 @@ def test_mr_aware_mpc_beats_the_nominal_design_and_clipped_lqr(mr_car):
     bound = mr_bound(road, car, acts, dt=1e-3)
     assert gain_fraction(runs["mpc"], runs["passive"], bound, "rms_body_acc") >= 0.75
     assert runs["mpc"].info["fallbacks"] == 0
+
+
+def test_seat_model_with_an_mr_suspension_damper():
+    """The MR damper on the suspension, the ideal seat damper beside it: the seat force's
+    band is its actuator's own box (excess over a zero floor), the MR force's is the
+    damper's; over 3 s of ISO C seed 1 the MR-aware MPC's seat acceleration is below the
+    nominal design's (measured 0.410 and 0.527 of passive) and clipped LQR's (0.578)."""
+    car, acts = make_vehicle("seat", damper="spencer")
+    mpc = MPC(MPCSettings(preview=True))
+    mpc.start(car, 1e-3, acts, np.zeros(3001))
+    x = np.array([0.0, 0.1, 0.0, -0.2, 0.0, 0.3])  # at rest, moving: seat, body, wheel
+    first_lo, first_hi, b_lo, b_hi = (np.array(b) for b in mpc._mr.bounds(x))
+    unit, seat = mpc.problem.unit, acts[1]
+    v_seat = (car.damper_velocity_matrix() @ x)[1]
+    assert (first_lo[1], first_hi[1]) == pytest.approx(
+        (min(0.0, -seat.b_max * v_seat) / unit[1], max(0.0, -seat.b_max * v_seat) / unit[1]))
+    np.testing.assert_allclose(b_lo[1::2], 0.0)
+    np.testing.assert_allclose(b_hi[1::2], seat.b_max / unit[1::2])
+    low, high = mr_band_actuators(acts)[0].b_min, mr_band_actuators(acts)[0].b_max
+    assert np.all(b_hi[0::2] * unit[0::2] <= high - low + 1e-9) and np.all(b_lo[0::2] >= 0)
+    road = ISO8608Road(seed=1)
+    acc = {name: simulate(road, car, c, actuators=acts, duration=3.0).metrics["rms_seat_acc"]
+           for name, c in (("mpc", MPC(MPCSettings(preview=True))),
+                           ("nominal", MPC(MPCSettings(preview=True, mr_band=False))),
+                           ("lqr", OutputLQR()))}
+    assert acc["mpc"] < acc["nominal"] and acc["mpc"] < acc["lqr"]
