@@ -106,12 +106,15 @@ def test_blocked_qp_is_the_cost_of_the_simulated_plan(vehicle, preview, road_mod
     assert ratios[0] > 0
 
 
-def test_unconstrained_mpc_is_the_discrete_lqr():
+@pytest.mark.parametrize("floor", [0.0, 500.0])
+def test_unconstrained_mpc_is_the_discrete_lqr(floor):
     """Bounds wide open, road at rest, no blocking: u_0 = −K x with K from the Riccati
-    equation of the same cost (solved here independently)."""
+    equation of the same cost (solved here independently). A damping floor changes how
+    the MPC decides (the excess over ``−b_min v``, :func:`~controllers.mpc.prediction.
+    with_floor`), not the optimum; its fallback law is then ``K − b_min Cv``."""
     car, dt = QuarterCar(), 1e-3
     mpc = MPC(MPCSettings(horizon=20, eps=1e-8, max_iter=4000))
-    wide = tuple(SemiActiveActuator(b_min=0.0, b_max=1e9) for _ in car.default_actuators())
+    wide = tuple(SemiActiveActuator(b_min=floor, b_max=1e9) for _ in car.default_actuators())
     mpc.start(car, dt, wide, np.zeros(100))
     x = np.array([0.0, 0.3, 0.0, 0.0])  # body rising: v_rel = 0.3 m/s
     u = mpc.step(0, x, 0.0)
@@ -121,9 +124,10 @@ def test_unconstrained_mpc_is_the_discrete_lqr():
     Q, S, Rr = Cz.T @ cost.W @ Cz, Cz.T @ cost.W @ Dz, Dz.T @ cost.W @ Dz + cost.R(1)
     P = solve_discrete_are(phi, bd, Q, Rr, s=S)
     K = np.linalg.solve(Rr + bd.T @ P @ bd, bd.T @ P @ phi + S.T)
-    assert (-K @ x)[0] < 0  # a dissipative demand, inside the interval
+    assert (-K @ x)[0] < -floor * 0.3  # a dissipative demand, inside the interval
     assert u[0] == pytest.approx((-K @ x)[0], rel=1e-4)
-    np.testing.assert_allclose(mpc.problem.fallback[:, :4], K, rtol=1e-10)
+    np.testing.assert_allclose(mpc.problem.fallback[:, :4],
+                               K - floor * car.damper_velocity_matrix(), rtol=1e-10)
 
 
 @pytest.mark.parametrize("settings", [MPCSettings(), MPCSettings(preview=True),

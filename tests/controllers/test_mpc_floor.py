@@ -1,11 +1,11 @@
 """The MPC's damping floor (:func:`controllers.mpc.prediction.with_floor`): the folded
-model is the same car, the unconstrained MPC with a floor is the same LQR, and an
-actuator that cannot damp less than ``b_min > 0`` gets an MPC that beats clipped LQR."""
+model is the same car, and an actuator that cannot damp less than ``b_min > 0`` gets an
+MPC that beats clipped LQR (the unconstrained MPC with a floor is the same LQR:
+``tests/controllers/test_mpc.py``)."""
 import dataclasses
 
 import numpy as np
 import pytest
-from scipy.linalg import solve_discrete_are
 
 from controllers import OutputLQR, Passive
 from controllers.mpc import MPC, MPCSettings
@@ -47,24 +47,6 @@ def test_folded_model_is_the_same_car_and_cost(vehicle, floor):
         xf = folded.phi @ xf + folded.bd @ excess + step
         np.testing.assert_allclose(xf, x, rtol=0, atol=1e-12 * np.max(np.abs(x)))
     assert Jf == pytest.approx(J, rel=1e-12)
-
-
-def test_unconstrained_mpc_with_a_floor_is_the_lqr_of_the_car():
-    """A floor changes how the MPC decides, not the optimum: with the box wide open the
-    demand is still ``−K x`` of the car's own Riccati solution (solved here)."""
-    car, dt = QuarterCar(), 1e-3
-    mpc = MPC(MPCSettings(horizon=20, eps=1e-8, max_iter=4000))
-    mpc.start(car, dt, (SemiActiveActuator(b_min=500.0, b_max=1e9),), np.zeros(100))
-    x = np.array([0.0, 0.3, 0.0, 0.0])  # body rising: v_rel = 0.3 m/s
-    phi, bd, _, _ = car.linear.discretize(dt)
-    cost = RideCost()
-    Cz, Dz, _ = cost.outputs(car)
-    Q, S, Rr = Cz.T @ cost.W @ Cz, Cz.T @ cost.W @ Dz, Dz.T @ cost.W @ Dz + cost.R(1)
-    P = solve_discrete_are(phi, bd, Q, Rr, s=S)
-    K = np.linalg.solve(Rr + bd.T @ P @ bd, bd.T @ P @ phi + S.T)
-    lqr = (-K @ x)[0]
-    assert lqr < -500.0 * 0.3  # inside the box: the floor's force is exceeded
-    assert mpc.step(0, x, 0.0)[0] == pytest.approx(lqr, rel=1e-4)
 
 
 @pytest.mark.slow
