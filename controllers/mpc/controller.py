@@ -5,12 +5,14 @@ with the Wk filter's states if weighted), the blocked condensed QP
 (:mod:`controllers.mpc.prediction`) and its step backend; :meth:`MPC.step` hands each
 sample's state and road data to the backend and records the wall time of the whole step.
 
-**Backends.** The step is a callable ``backend(state, k, w) -> (u [N], solved)``, made at
-start by ``step_factory(problem, osqp_settings, refinements, road)`` (``road``: the road
-samples padded by the horizon with the last one, with preview; else ``None``): by default
-:class:`~controllers.mpc.osqp_step.OSQPStep` (OSQP's Python interface, the reference);
-:func:`ocp.codegen.mpc.compiled_step_factory` makes the same step as compiled C (OSQP's
-code generation), for a caller in ``ocp`` to inject — controllers never import ``ocp``.
+**Backends.** The step is a callable ``backend(state, k, w, band) -> (u [N], solved)``,
+``u`` the first block's force in excess of the floor (below) and ``band`` an MR damper's
+(or ``None``), made at start by ``step_factory(problem, osqp_settings, refinements,
+road)`` (``road``: the road samples padded by the horizon with the last one, with
+preview; else ``None``): by default :class:`~controllers.mpc.osqp_step.OSQPStep` (OSQP's
+Python interface, the reference); :func:`ocp.codegen.mpc.compiled_step_factory` makes the
+same step as compiled C (OSQP's code generation), for a caller in ``ocp`` to inject —
+controllers never import ``ocp``.
 
 **Damping floor.** An actuator that cannot damp less than ``b_min > 0`` is predicted as a
 passive damper ``b_min`` plus the controllable excess (:func:`~controllers.mpc.prediction.
@@ -27,8 +29,9 @@ voltage can reach by then. The demand goes through the damper's inverse model as
 demand does.
 
 **Fallback.** A sample whose QP OSQP did not solve uses the LQR of the same cost
-(``u = −K_f d``); :meth:`MPC.fallback_count` counts them. Whatever the MPC demands, the
-simulator passes it through the actuators, so the applied force is always dissipative.
+(``u = −K_f d − b_min v``, ``K_f`` of the folded model); :meth:`MPC.fallback_count`
+counts them. Whatever the MPC demands, the simulator passes it through the actuators, so
+an ideal actuator's applied force is always dissipative.
 """
 from __future__ import annotations
 
@@ -110,8 +113,10 @@ class MPC(NumericController):
         quadratic in the decision count ``blocks·nu``, linear in the horizon."""
         s = self.settings
         nw = s.horizon + 1 if s.preview else 1
-        nxa = self.prediction_model(vehicle, dt).nx
-        return problem_bytes(s.horizon, s.blocks * vehicle.nu, nxa, nw)
+        model = self.prediction_model(vehicle, dt)
+        # a damping floor adds a force row per force to the outputs (with_floor)
+        return problem_bytes(s.horizon, s.blocks * vehicle.nu, model.nx, nw,
+                             model.cz.shape[0] + vehicle.nu)
 
     def refusal(self, vehicle) -> str | None:
         if vehicle.nw != 1:
@@ -176,11 +181,16 @@ class MPC(NumericController):
         return u
 
     def _run_filter(self, x, u, w) -> None:
-        """Advance the Wk filter with the acceleration of the force the actuator delivers."""
+        """Advance the Wk filter with the acceleration of the force the actuator delivers:
+        the demand clipped into the actuator's range, an MR damper's into the band its
+        observed state allows."""
         afd, bfd, ca_, da, ea = self._wk
         v = self._cv0 @ x
         a, b = -self._limits[0] * v, -self._limits[1] * v
-        delivered = np.clip(u, np.minimum(a, b), np.maximum(a, b))
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        if self._mr is not None:
+            lo[self._mr.mr], hi[self._mr.mr] = self._mr.force_band
+        delivered = np.clip(u, lo, hi)
         acc = ca_ @ x + da @ delivered + ea * w
         self._xf = afd @ self._xf + bfd[:, 0] * acc
 

@@ -49,7 +49,13 @@ def equivalent_damping(actuator, u_f, stroke=REFERENCE_STROKE):
         b_eq = s (c_v + 4 F_y / (π ω X))
 
     with ``α, c0, c1`` at ``u_f`` and the force scale ``s``. Floats or CasADi expressions.
+
+    Raises
+    ------
+    ValueError
+        The damper is not Spencer's (the formula is Spencer's model).
     """
+    _check_spencer(actuator)
     p = actuator.damper.params
     amplitude, frequency = stroke
     z0 = (p.A / (p.beta + p.gamma)) ** (1.0 / p.n)
@@ -57,6 +63,13 @@ def equivalent_damping(actuator, u_f, stroke=REFERENCE_STROKE):
     yield_force, viscous = c1 * alpha * z0 / (c0 + c1), c0 * c1 / (c0 + c1)
     omega = 2.0 * math.pi * frequency
     return actuator.force_scale * (viscous + 4.0 * yield_force / (math.pi * omega * amplitude))
+
+
+def _check_spencer(actuator) -> None:
+    """Raise unless ``actuator``'s damper is Spencer's (whose model the band is)."""
+    if not isinstance(actuator.damper, Spencer):
+        raise ValueError(f"the MR damper's quasi-static range and force band model Spencer's "
+                         f"damper, not {actuator.damper.name}")
 
 
 def quasi_static_range(actuator) -> tuple:
@@ -96,8 +109,16 @@ class MRBand:
     Raises
     ------
     ValueError
-        No MR damper with a voltage input, or one other than Spencer's (the band's
-        quasi-static model is Spencer's).
+        No MR damper with a voltage input, or one other than Spencer's
+        (:func:`equivalent_damping`).
+
+    Attributes
+    ----------
+    band : tuple of ndarray
+        The last :meth:`bounds`.
+    force_band : tuple of ndarray
+        ``(lo, hi)``: the MR dampers' first-block car forces [N] of the last
+        :meth:`bounds`, what each can deliver over the sample from its observed state.
     """
 
     def __init__(self, vehicle, actuators, dt: float, lengths, floor, unit,
@@ -107,10 +128,8 @@ class MRBand:
         if not self.mr:
             raise ValueError("no MR damper with a voltage input among the actuators")
         for i in self.mr:
-            if not isinstance(actuators[i].damper, Spencer):
-                raise ValueError(f"the MPC's MR force band models Spencer's damper, not "
-                                 f"{actuators[i].damper.name}")
-        self.actuators, self.nu = actuators, vehicle.nu
+            _check_spencer(actuators[i])
+        self.actuators = actuators
         pre, post = self._functions(vehicle, actuators, dt, np.asarray(lengths, dtype=int),
                                     np.asarray(floor, dtype=float),
                                     np.asarray(unit, dtype=float), substeps)
@@ -122,6 +141,7 @@ class MRBand:
         self._band = np.zeros(2 * (nu + nz))
         b = self._band
         self.band = (b[:nu], b[nu:2 * nu], b[2 * nu:2 * nu + nz], b[2 * nu + nz:])
+        self.force_band = (self._lo, self._hi)
         self._pre = self._bind(pre, (self.z, self._x_prev, self._x, self._cmd, self._started),
                                (self._z_next, self._band, self._lo, self._hi))
         self._post = self._bind(post, (self._u, self._x, self.z), (self._cmd,))

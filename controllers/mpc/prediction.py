@@ -103,7 +103,8 @@ class MPCProblem:
     unit : ndarray (nz,)
         Newtons per QP unit of each decision (``unit_0`` = 1000: the applied force in kN).
     fallback : ndarray (nu, nd)
-        The LQR of the same cost as a fallback law, ``u = −fallback·d`` [N].
+        The LQR of the same cost as a fallback law, ``u = −fallback·d`` [N] (of the
+        decided force: with a floor, the excess, :func:`with_floor`).
     lengths : ndarray (B,)
         Block lengths [samples].
     nu, nw : int

@@ -29,8 +29,10 @@ off-state damping twice.
 −k0·x0 for Bouc-Wen, f0 for Bingham) is carried by the static equilibrium like the gas
 spring's preload, so the car's equilibrium is unchanged.
 
-**Nominal range** ``b_min``/``b_max``: what the controllers design for (their on-off
-switching, clipping and MPC constraints), by default the thesis' ideal actuator. The MR
+**Nominal range** ``b_min``/``b_max``: what the clipped laws design for (their on-off
+switching and clipping), by default the thesis' ideal actuator; the MPC designs for the
+damper's own quasi-static range and force band instead
+(:class:`~controllers.mpc.MPCSettings` ``mr_band``). The MR
 damper delivers what its physics allows — never less than its off-state (0 V) force,
 and with hysteresis not always dissipative — so ``u·v_rel ≤ 0`` is *not* an invariant
 here. A damper without a voltage input (the thesis' Bingham and Bouc-Wen fits are at

@@ -128,6 +128,10 @@ def test_unconstrained_mpc_is_the_discrete_lqr(floor):
     assert u[0] == pytest.approx((-K @ x)[0], rel=1e-4)
     np.testing.assert_allclose(mpc.problem.fallback[:, :4],
                                K - floor * car.damper_velocity_matrix(), rtol=1e-10)
+    capped = MPC(MPCSettings(horizon=20, max_iter=1))  # every QP falls back
+    capped.start(car, dt, wide, np.zeros(100))
+    assert capped.step(0, x, 0.0)[0] == pytest.approx((-K @ x)[0], rel=1e-9)
+    assert capped.fallback_count() == 1
 
 
 @pytest.mark.parametrize("settings", [MPCSettings(), MPCSettings(preview=True),

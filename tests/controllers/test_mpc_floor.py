@@ -19,20 +19,24 @@ from ocp.sim.simulate import simulate
 from ocp.studies.compare import gain_fraction
 
 
+@pytest.mark.parametrize("weighting", ["none", "Wk"])
 @pytest.mark.parametrize("vehicle, floor", [(QuarterCar(), [1300.0]),
                                             (QuarterCarSeat(), [900.0, 150.0])],
                          ids=["qc", "seat"])
-def test_folded_model_is_the_same_car_and_cost(vehicle, floor):
+def test_folded_model_is_the_same_car_and_cost(vehicle, floor, weighting):
     """Stepping the folded model with the excess ``u'`` gives the states and the cost of
-    the original model stepped with ``u = u' − diag(b_min) Cv x`` (to round-off)."""
+    the original model stepped with ``u = u' − diag(b_min) Cv x`` (to round-off); with
+    the Wk filter's states in the model too (the floor's force feeds the filter through
+    ``Bd``)."""
     dt, rng = 1e-3, np.random.default_rng(2)
-    mpc = MPC(MPCSettings(horizon=10))
+    mpc = MPC(MPCSettings(horizon=10, weighting=weighting))
     model = mpc.prediction_model(vehicle, dt)
     cost = RideCost()
     W, R = cost.weights(vehicle), cost.R(vehicle.nu)
     folded, Wf, Rf = with_floor(model, W, R, floor)
     assert with_floor(model, W, R, np.zeros(vehicle.nu)) == (model, W, R)
-    x = xf = rng.normal(0, [0.02, 0.3] * (vehicle.nx // 2))
+    x = xf = np.concatenate([rng.normal(0, [0.02, 0.3] * (vehicle.nx // 2)),
+                             rng.normal(0, 0.1, model.nx - vehicle.nx)])
     road = rng.normal(0, 0.02, 101)
     J = Jf = 0.0
     for k in range(100):

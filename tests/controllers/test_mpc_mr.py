@@ -40,7 +40,8 @@ class _Spy(MPC):
 
     def step(self, k, x, w):
         u = super().step(k, x, w)
-        self.seen.append((self._mr._cmd[0], self._mr._lo[0], self._mr._hi[0]))
+        lo, hi = self._mr.force_band
+        self.seen.append((self._mr._cmd[0], lo[0], hi[0]))
         return u
 
 
@@ -94,6 +95,9 @@ def test_the_band_is_for_spencer_and_on_by_default(mr_car):
     with pytest.raises(ValueError, match="Spencer's damper"):
         MRBand(car, (MRDamperActuator(_VoltageBoucWen(), 0.5),), 1e-3, np.ones(5, int), [0.0],
                np.ones(5))
+    with pytest.raises(ValueError, match="Spencer's damper, not bouc_wen"):
+        MPC(MPCSettings(preview=True)).start(car, 1e-3, (MRDamperActuator(_VoltageBoucWen(),
+                                                                          0.5),), np.zeros(10))
     with pytest.raises(ValueError, match="no MR damper with a voltage input"):
         MRBand(car, bw, 1e-3, np.ones(5, int), [0.0], np.ones(5))
 
@@ -149,12 +153,17 @@ def test_seat_model_with_an_mr_suspension_damper():
     car, acts = make_vehicle("seat", damper="spencer")
     mpc = MPC(MPCSettings(preview=True))
     mpc.start(car, 1e-3, acts, np.zeros(3001))
-    x = np.array([0.0, 0.1, 0.0, -0.2, 0.0, 0.3])  # at rest, moving: seat, body, wheel
+    x = np.array([0.0, 0.1, 0.0, -0.2, 0.0, 0.3])  # no deflection; seat, body, wheel moving
     first_lo, first_hi, b_lo, b_hi = (np.array(b) for b in mpc._mr.bounds(x))
     unit, seat = mpc.problem.unit, acts[1]
-    v_seat = (car.damper_velocity_matrix() @ x)[1]
+    v_susp, v_seat = car.damper_velocity_matrix() @ x
     assert (first_lo[1], first_hi[1]) == pytest.approx(
         (min(0.0, -seat.b_max * v_seat) / unit[1], max(0.0, -seat.b_max * v_seat) / unit[1]))
+    lo, hi = mpc._mr.force_band          # the MR damper's car force [N]; its excess over
+    floor = mpc._floor[0] * v_susp       # the floor's −b0·v in QP units
+    assert (first_lo[0], first_hi[0]) == pytest.approx(
+        ((lo[0] + floor) / unit[0], (hi[0] + floor) / unit[0]))
+    assert lo[0] < hi[0]
     np.testing.assert_allclose(b_lo[1::2], 0.0)
     np.testing.assert_allclose(b_hi[1::2], seat.b_max / unit[1::2])
     low, high = mr_band_actuators(acts)[0].b_min, mr_band_actuators(acts)[0].b_max
@@ -165,3 +174,38 @@ def test_seat_model_with_an_mr_suspension_damper():
                            ("nominal", MPC(MPCSettings(preview=True, mr_band=False))),
                            ("lqr", OutputLQR()))}
     assert acc["mpc"] < acc["nominal"] and acc["mpc"] < acc["lqr"]
+
+
+def test_wk_mpc_on_the_mr_car_runs_its_filter_on_the_force_the_damper_can_deliver():
+    """With an MR damper the Wk filter is driven by the demand clipped into the band the
+    observed damper state allows (not the quasi-static box): over 3 s of ISO C seed 1 its
+    states follow the filter driven by the simulated acceleration to 3–8 % RMS of each
+    state's (clipped into the quasi-static box: 14–31 %)."""
+    from scipy.signal import cont2discrete
+
+    from models.comfort import wk_filter
+    car, acts = make_vehicle("quarter-car", damper="spencer")
+    mpc = _FilterSpy(MPCSettings(preview=True, weighting="Wk"))
+    r = simulate(ISO8608Road(seed=1), car, mpc, actuators=acts, duration=3.0)
+    wk = wk_filter()
+    afd, bfd, *_ = cont2discrete((wk.A, wk.B, wk.C, wk.D), 1e-3, method="zoh")
+    xf, ref = np.zeros(wk.A.shape[0]), []
+    for a in r.outputs["body_acc"]:
+        xf = afd @ xf + bfd[:, 0] * a
+        ref.append(xf)
+    ref, got = np.array(ref), np.array(mpc.states)
+    rel = np.sqrt(np.mean((got - ref) ** 2, axis=0) / np.mean(ref ** 2, axis=0))
+    assert np.all(rel < 0.10), rel
+
+
+class _FilterSpy(MPC):
+    """Keeps the controller's Wk filter states after every sample."""
+
+    def start(self, *a, **k):
+        super().start(*a, **k)
+        self.states = []
+
+    def step(self, k, x, w):
+        u = super().step(k, x, w)
+        self.states.append(self._xf.copy())
+        return u
