@@ -10,6 +10,7 @@ from ocp.export.c99 import export_c
 from ocp.factory import (CONTROLLERS, DAMPERS, make_controller, make_road, make_vehicle,
                          parse_overrides)
 from ocp.optimize.bound import clairvoyant_bound
+from ocp.optimize.mr_bound import mr_bound
 from ocp.optimize.identify import identify_csv
 from ocp.plots import (plot_comparison, plot_hysteresis, plot_pareto, plot_reproduction,
                        plot_result)
@@ -93,11 +94,20 @@ def _simulate(args, step: Step) -> None:
             print(f"{label} written to {path}")
 
 
+def _no_bound(vehicle, actuators) -> str | None:
+    """Why no bound is posed for this car, or ``None``."""
+    passive_mr = [a.label for a in actuators if a.continuous and not a.controllable]
+    if passive_mr:
+        return f"the {passive_mr[0]} has no voltage input: there is nothing to schedule"
+    return "it is posed for one road input" if vehicle.nw > 1 else None
+
+
 def _bound_of(vehicle, actuators, road, options, progress: bool):
-    """The bound, with IPOPT's iteration bar on a terminal when ``progress``."""
-    return clairvoyant_bound(road, vehicle, actuators=actuators, duration=options["duration"],
-                             dt=options["dt"], cache_dir=options["cache_dir"],
-                             progress=progress)
+    """The bound — the MR bound (over the damper's quasi-static range) with an MR damper —
+    with IPOPT's iteration bar on a terminal when ``progress``."""
+    solve = mr_bound if any(a.continuous for a in actuators) else clairvoyant_bound
+    return solve(road, vehicle, actuators=actuators, duration=options["duration"],
+                 dt=options["dt"], cache_dir=options["cache_dir"], progress=progress)
 
 
 def _compare(args, step: Step) -> None:
@@ -114,8 +124,7 @@ def _compare(args, step: Step) -> None:
     results = compare(controllers, road, vehicle, actuators=actuators,
                       progress=not args.json, **options)
     mr = [a.label for a in actuators if a.continuous]
-    no_bound = ("it is posed for the ideal actuator" if mr
-                else "it is posed for one road input" if vehicle.nw > 1 else None)
+    no_bound = _no_bound(vehicle, actuators)
     step.now = "solving the clairvoyant bound"
     bound = (None if args.no_bound or no_bound
              else _bound_of(vehicle, actuators, road, options, progress=not args.json))
@@ -140,6 +149,9 @@ def _compare(args, step: Step) -> None:
 
 def _bound(args, step: Step) -> None:
     vehicle, actuators, road, options = _scenario(args)
+    reason = _no_bound(vehicle, actuators)
+    if reason:
+        raise ValueError(f"no clairvoyant bound: {reason}")
     bound = _bound_of(vehicle, actuators, road, options, progress=not args.json)
     step.now = "writing the results"
     if args.plot:
@@ -148,7 +160,7 @@ def _bound(args, step: Step) -> None:
         print(json.dumps(bound.result.to_dict(), indent=2))
         return
     info = bound.result.info
-    print(f"clairvoyant bound on {info['road']}, {vehicle.name}, {info['duration']:g} s at "
+    print(f"{info['controller']} on {info['road']}, {vehicle.name}, {info['duration']:g} s at "
           f"dt = {info['dt']:g} s: IPOPT {info['solver_status']}, {info['iterations']} "
           f"iterations, {info['solve_seconds']:.2f} s")
     for key, value in bound.result.metrics.items():

@@ -239,3 +239,24 @@ def test_interrupt_and_closed_pipe(capsys, monkeypatch):
     monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(BrokenPipeError(32, "Broken pipe")))
     code, _, err = run_cli(capsys, "simulate")
     assert code == 141 and err == ""
+
+
+def test_compare_and_bound_on_the_spencer_car_use_the_mr_bound(capsys, tmp_path):
+    """With an MR damper the yardstick is the MR bound (``ocp.optimize.mr_bound``): in
+    the comparison's table with the gain columns, and as ``semiactive bound``; a damper
+    without a voltage input has no bound, and says why."""
+    code, out, _ = run_cli(capsys, "compare", "--damper", "spencer", "--controllers",
+                           "passive", "mpc-preview", "--duration", "2",
+                           "--plot", str(tmp_path / "cmp.png"))
+    assert code == 0
+    assert "MR bound (quasi-static force band)" in out and "gain/bound (cost)" in out
+    assert "no clairvoyant bound" not in out
+    code, out, _ = run_cli(capsys, "bound", "--damper", "spencer", "--duration", "1", "--json")
+    assert code == 0
+    assert json.loads(out)["controller"] == "MR bound (quasi-static force band)"
+    code, out, _ = run_cli(capsys, "compare", "--damper", "bouc-wen", "--controllers",
+                           "passive", "--duration", "1", "--plot", str(tmp_path / "c2.png"))
+    assert code == 0 and "(no clairvoyant bound: the bouc_wen" in out
+    assert "has no voltage input" in out
+    code, _, err = run_cli(capsys, "bound", "--damper", "bouc-wen", "--duration", "1")
+    assert code == 2 and "no voltage input" in err
