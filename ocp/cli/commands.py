@@ -9,8 +9,7 @@ import time
 from ocp.export.c99 import export_c
 from ocp.factory import (CONTROLLERS, DAMPERS, make_controller, make_road, make_vehicle,
                          parse_overrides)
-from ocp.optimize.bound import clairvoyant_bound
-from ocp.optimize.mr_bound import mr_bound
+from ocp.optimize.mr_bound import bound_for, bound_refusal
 from ocp.optimize.identify import identify_csv
 from ocp.plots import (plot_comparison, plot_hysteresis, plot_pareto, plot_reproduction,
                        plot_result)
@@ -94,20 +93,11 @@ def _simulate(args, step: Step) -> None:
             print(f"{label} written to {path}")
 
 
-def _no_bound(vehicle, actuators) -> str | None:
-    """Why no bound is posed for this car, or ``None``."""
-    passive_mr = [a.label for a in actuators if a.continuous and not a.controllable]
-    if passive_mr:
-        return f"the {passive_mr[0]} has no voltage input: there is nothing to schedule"
-    return "it is posed for one road input" if vehicle.nw > 1 else None
-
-
 def _bound_of(vehicle, actuators, road, options, progress: bool):
-    """The bound — the MR bound (over the damper's quasi-static range) with an MR damper —
-    with IPOPT's iteration bar on a terminal when ``progress``."""
-    solve = mr_bound if any(a.continuous for a in actuators) else clairvoyant_bound
-    return solve(road, vehicle, actuators=actuators, duration=options["duration"],
-                 dt=options["dt"], cache_dir=options["cache_dir"], progress=progress)
+    """The car's bound (:func:`~ocp.optimize.mr_bound.bound_for`), with IPOPT's iteration
+    bar on a terminal when ``progress``."""
+    return bound_for(road, vehicle, actuators, duration=options["duration"], dt=options["dt"],
+                     cache_dir=options["cache_dir"], progress=progress)
 
 
 def _compare(args, step: Step) -> None:
@@ -124,7 +114,7 @@ def _compare(args, step: Step) -> None:
     results = compare(controllers, road, vehicle, actuators=actuators,
                       progress=not args.json, **options)
     mr = [a.label for a in actuators if a.continuous]
-    no_bound = _no_bound(vehicle, actuators)
+    no_bound = bound_refusal(vehicle, actuators)
     step.now = "solving the clairvoyant bound"
     bound = (None if args.no_bound or no_bound
              else _bound_of(vehicle, actuators, road, options, progress=not args.json))
@@ -149,9 +139,6 @@ def _compare(args, step: Step) -> None:
 
 def _bound(args, step: Step) -> None:
     vehicle, actuators, road, options = _scenario(args)
-    reason = _no_bound(vehicle, actuators)
-    if reason:
-        raise ValueError(f"no clairvoyant bound: {reason}")
     bound = _bound_of(vehicle, actuators, road, options, progress=not args.json)
     step.now = "writing the results"
     if args.plot:

@@ -21,7 +21,7 @@ from controllers.mpc.mr_band import quasi_static_range
 from models.actuators.ideal import SemiActiveActuator
 from ocp.optimize.bound import BoundResult, clairvoyant_bound
 
-__all__ = ["mr_band_actuators", "mr_bound"]
+__all__ = ["mr_band_actuators", "mr_bound", "bound_refusal", "bound_for"]
 
 
 def mr_band_actuators(actuators) -> tuple:
@@ -55,3 +55,30 @@ def mr_bound(road, vehicle, actuators, **options) -> BoundResult:
     bound = clairvoyant_bound(road, vehicle, actuators=mr_band_actuators(actuators), **options)
     bound.result.info["controller"] = "MR bound (quasi-static force band)"
     return bound
+
+
+def bound_refusal(vehicle, actuators) -> str | None:
+    """Why no bound is posed for ``vehicle`` with ``actuators``, or ``None``: an MR damper
+    without a voltage input has nothing to schedule; the bound predicts one road input."""
+    passive_mr = [a.label for a in actuators if a.continuous and not a.controllable]
+    if passive_mr:
+        return f"the {passive_mr[0]} has no voltage input: there is nothing to schedule"
+    if vehicle.nw != 1:
+        return f"it is posed for one road input; {vehicle.name} has {vehicle.nw}"
+    return None
+
+
+def bound_for(road, vehicle, actuators, **options) -> BoundResult:
+    """The car's yardstick: :func:`mr_bound` with an MR damper, else
+    :func:`~ocp.optimize.bound.clairvoyant_bound`; ``options`` as ``clairvoyant_bound``.
+
+    Raises
+    ------
+    ValueError
+        :func:`bound_refusal`'s reason.
+    """
+    reason = bound_refusal(vehicle, actuators)
+    if reason:
+        raise ValueError(f"no clairvoyant bound: {reason}")
+    solve = mr_bound if any(a.continuous for a in actuators) else clairvoyant_bound
+    return solve(road, vehicle, actuators=actuators, **options)

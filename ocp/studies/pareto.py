@@ -5,9 +5,10 @@ A sweep table's configurations compete on each road condition (class and speed):
 configuration gives one point, its RMS comfort acceleration [m/s²] and RMS tyre deflection
 [m] averaged over the seeds; a point is on the **front** when no other point of its road
 condition is at least as good in both and better in one (both are minimised). The bound
-(:func:`ocp.optimize.bound.clairvoyant_bound`: the whole road known, the ride cost
-minimised by IPOPT) adds one point per vehicle and road condition, averaged over its first
-seeds: how far the compiled laws are from what any semi-active damper could do there.
+(:func:`ocp.optimize.mr_bound.bound_for`: the clairvoyant bound, the whole road known,
+the ride cost minimised by IPOPT; with an MR damper the MR bound over its quasi-static
+range) adds one point per vehicle and road condition, averaged over its first seeds: how
+far the compiled laws are from what a semi-active damper could do there.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from models.roads import ISO8608Road
-from ocp.optimize.bound import clairvoyant_bound
+from ocp.optimize.mr_bound import bound_for, bound_refusal
 from ocp.studies.backends import open_backend
 from ocp.studies.sweep_plan import COMFORT, Configuration, Sweep, scenario_columns
 
@@ -83,9 +84,8 @@ def _bound_task(sweep: Sweep, job, cache_dir=None) -> dict:
     """The bound on one road of one vehicle configuration: its comfort and road holding."""
     values, (road_class, speed, seed) = job
     vehicle, actuators, _ = sweep.build(Configuration("passive", values))
-    bound = clairvoyant_bound(ISO8608Road(road_class, speed=speed, seed=seed), vehicle,
-                              actuators=actuators, duration=sweep.duration, dt=sweep.dt,
-                              cache_dir=cache_dir)
+    bound = bound_for(ISO8608Road(road_class, speed=speed, seed=seed), vehicle, actuators,
+                      duration=sweep.duration, dt=sweep.dt, cache_dir=cache_dir)
     return {COMFORT: bound.result.metric(COMFORT),
             ROAD_HOLDING: bound.result.metric(ROAD_HOLDING)}
 
@@ -94,16 +94,16 @@ def check_bound(sweep: Sweep, seeds: int = 1) -> Sweep:
     """Raise ``ValueError`` unless the bound can be solved for ``sweep`` on ``seeds`` seeds;
     return the sweep of its vehicle configurations (the passive controller, the grid's
     vehicle fields)."""
-    if sweep.damper != "ideal":
-        raise ValueError(f"the bound is posed for the ideal actuator, not the {sweep.damper} "
-                         f"damper")
     if isinstance(seeds, bool) or not 1 <= int(seeds) <= len(sweep.seeds):
         raise ValueError(f"bound seeds must be 1 … {len(sweep.seeds)}, got {seeds!r}")
     kept = sweep.vehicle_fields
     probe = replace(sweep, controllers=("passive",),
                     grid=tuple((f, vs) for f, vs in sweep.grid if f in kept))
     for config in probe.configurations():
-        vehicle = probe.build(config)[0]
+        vehicle, actuators, _ = probe.build(config)
+        reason = bound_refusal(vehicle, actuators)
+        if reason:
+            raise ValueError(f"no clairvoyant bound: {reason}")
         if not vehicle.is_linear:
             raise ValueError(f"the bound is posed for a linear car; {vehicle.name} with "
                              f"{dict(config.values)} is not")
@@ -127,8 +127,8 @@ def bound_points(sweep: Sweep, *, seeds: int = 1, backend="local", workers: int 
     Raises
     ------
     ValueError
-        An MR damper (the bound is posed for the ideal actuator), a nonlinear vehicle, or
-        ``seeds`` not in 1 … the sweep's seeds.
+        No bound for the sweep's car (:func:`~ocp.optimize.mr_bound.bound_refusal`), a
+        nonlinear vehicle, or ``seeds`` not in 1 … the sweep's seeds.
     """
     probe = check_bound(sweep, seeds)
     variants = sorted({c.values for c in probe.configurations()})

@@ -47,6 +47,25 @@ def test_sweep_json_gives_the_points_and_the_bound(capsys):
     assert bound["rms_comfort_acc"] < data["points"][0]["rms_comfort_acc"]
 
 
+def test_sweep_on_the_spencer_car_has_the_mr_bound(capsys):
+    """With an MR damper the sweep's bound is the MR bound (the quasi-static range): the
+    same numbers as ``mr_bound`` on that road, below the passive point in comfort."""
+    from models.roads import ISO8608Road
+    from ocp.factory import make_vehicle
+    from ocp.optimize.mr_bound import mr_bound
+    code, text, _ = run_cli(capsys, "sweep", "--damper", "spencer", "--controllers", "passive",
+                            "--road-classes", "B", "--speeds", "20", "--seeds", "1",
+                            "--duration", "1", "--bound", "--json")
+    assert code == 0
+    data = json.loads(text)
+    (bound,) = data["bound"]
+    car, acts = make_vehicle("quarter-car", damper="spencer")
+    direct = mr_bound(ISO8608Road("B", speed=20.0, seed=data["sweep"]["seeds"][0]), car, acts,
+                      duration=1.0, dt=data["sweep"]["dt"])
+    assert bound["rms_comfort_acc"] == pytest.approx(direct.metrics["rms_body_acc"], rel=1e-9)
+    assert bound["rms_comfort_acc"] < data["points"][0]["rms_comfort_acc"]
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--controllers", "mpc-preview"], "mpc-preview is a numeric controller"),
     (["--grid", "c_gnd=1,2"], "grid field 'c_gnd' applies to neither"),
@@ -54,7 +73,7 @@ def test_sweep_json_gives_the_points_and_the_bound(capsys):
     (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler applies to --backend dask"),
     (["--out", "r.txt"], "use a name ending in .parquet"),
     (["--out", "/no/such/folder/r.csv"], "is not a folder"),
-    (["--bound", "--damper", "spencer", "--controllers", "passive"], "ideal actuator"),
+    (["--bound", "--damper", "bouc-wen", "--controllers", "passive"], "no voltage input"),
     (["--bound-seeds", "2"], "--bound-seeds applies with --bound"),
     (["--road-classes", "C..A"], "FIRST..LAST"),
 ])
