@@ -61,7 +61,7 @@ def test_compare_on_a_half_car_runs_what_applies_and_says_what_not(capsys, tmp_p
     assert "LQR (H2, ISO road model)" in out and "fuzzy" in out
     for name in ("lqr", "mpc", "mpc-preview"):
         assert f"(not run: {name}: " in out
-    assert "(no clairvoyant bound: it is posed for one road input)" in out
+    assert "(no clairvoyant bound: it is posed for one road input; half_car has 2)" in out
     # a controller the user names must run: refused with the reason, exit 2
     code, _, err = run_cli(capsys, "compare", "--vehicle", "half-car", "--controllers", "mpc",
                         "--duration", "1", "--plot", str(tmp_path / "cmp2.png"))
@@ -201,7 +201,7 @@ def test_failures_of_the_solvers_name_them(capsys, monkeypatch, tmp_path):
     from ocp.optimize.bound import BoundError
     from ocp.optimize.identify import IdentificationError
 
-    monkeypatch.setattr("ocp.cli.commands.clairvoyant_bound", _raiser(BoundError("IPOPT Maximum_Iter")))
+    monkeypatch.setattr("ocp.cli.commands.bound_for", _raiser(BoundError("IPOPT Maximum_Iter")))
     code, _, err = run_cli(capsys, "bound", "--duration", "1")
     assert code == 1 and err.startswith("semiactive: internal error while solving the "
                                         "clairvoyant bound: IPOPT Maximum_Iter")

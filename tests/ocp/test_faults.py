@@ -381,7 +381,7 @@ def test_bound_shows_ipopt_progress_unless_json(capsys, monkeypatch, tmp_path, a
         seen.update(kwargs)
         raise BoundError("stopped by the test")
 
-    monkeypatch.setattr("ocp.cli.commands.clairvoyant_bound", fake_bound)
+    monkeypatch.setattr("ocp.cli.commands.bound_for", fake_bound)
     code, _, err = run_cli(capsys, *argv, "--duration", "1", "--plot", str(tmp_path / "f.png"))
     assert code == 1 and "internal error while solving the clairvoyant bound" in err
     assert seen["progress"] is progress
