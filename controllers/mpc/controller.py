@@ -41,7 +41,7 @@ import numpy as np
 
 from controllers.base import NumericController
 from controllers.mpc.grid import block_lengths
-from controllers.mpc.mr_band import MRBand, quasi_static_range
+from controllers.mpc.mr_band import MRBand, quasi_static_range, voltage_controlled
 from controllers.mpc.osqp_step import OSQPStep, osqp_settings
 from controllers.mpc.prediction import (PredictionModel, condensed_qp, problem_bytes, road_map,
                                         terminal_weight, with_floor)
@@ -138,8 +138,7 @@ class MPC(NumericController):
                      "use fewer blocks or a shorter horizon")
         # an MR damper with a voltage input: designed for its quasi-static range, its force
         # band from its observed state
-        mr = [s.mr_band and getattr(a, "continuous", False) and a.controllable
-              for a in actuators]
+        mr = [s.mr_band and voltage_controlled(a) for a in actuators]
         ranges = np.array([quasi_static_range(a) if is_mr else (a.b_min, a.b_max)
                            for a, is_mr in zip(actuators, mr)])
         self._floor = ranges[:, 0]
@@ -162,7 +161,7 @@ class MPC(NumericController):
             if any(mr) else None
         self._xf = np.zeros(model.nx - vehicle.nx)  # Wk filter states (if any)
         self._cv0 = model.cv[:, :vehicle.nx]
-        self._limits = (ranges[:, 0], ranges[:, 1])
+        self._ranges = ranges
         self.solve_times, self._fallbacks = [], 0
 
     def step(self, k: int, x: np.ndarray, w: float) -> np.ndarray:
@@ -186,7 +185,7 @@ class MPC(NumericController):
         observed state allows."""
         afd, bfd, ca_, da, ea = self._wk
         v = self._cv0 @ x
-        a, b = -self._limits[0] * v, -self._limits[1] * v
+        a, b = -self._ranges[:, 0] * v, -self._ranges[:, 1] * v
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         if self._mr is not None:
             lo[self._mr.mr], hi[self._mr.mr] = self._mr.force_band

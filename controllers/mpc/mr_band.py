@@ -32,11 +32,18 @@ import numpy as np
 
 from models.dampers.spencer import Spencer
 
-__all__ = ["equivalent_damping", "quasi_static_range", "MRBand", "REFERENCE_STROKE"]
+__all__ = ["voltage_controlled", "equivalent_damping", "quasi_static_range", "MRBand",
+           "REFERENCE_STROKE"]
 
 #: the stroke the equivalent damping is defined on: Spencer's validation stroke
 #: (amplitude [m], frequency [Hz])
 REFERENCE_STROKE = (0.015, 2.5)
+
+
+def voltage_controlled(actuator) -> bool:
+    """Whether ``actuator`` is an MR damper with a voltage input (what the band models;
+    an ideal actuator and a passive MR damper are not)."""
+    return actuator.continuous and actuator.controllable
 
 
 def equivalent_damping(actuator, u_f, stroke=REFERENCE_STROKE):
@@ -123,8 +130,7 @@ class MRBand:
 
     def __init__(self, vehicle, actuators, dt: float, lengths, floor, unit,
                  substeps: int = 10):
-        self.mr = [i for i, a in enumerate(actuators)
-                   if getattr(a, "continuous", False) and a.controllable]
+        self.mr = [i for i, a in enumerate(actuators) if voltage_controlled(a)]
         if not self.mr:
             raise ValueError("no MR damper with a voltage input among the actuators")
         for i in self.mr:

@@ -44,7 +44,7 @@ from ocp.sim.result import SimulationResult
 from ocp.sim.simulate import simulate
 
 __all__ = ["HESSIANS", "STARTS", "DEFAULT_STARTS", "BoundError", "BoundResult", "MultiStartBound",
-           "clairvoyant_bound", "bound_from_starts", "damping_schedule", "replay"]
+           "clairvoyant_bound", "bound_from_starts", "damping_schedule", "refusal", "replay"]
 
 #: choices of ``hessian``: IPOPT's ``hessian_approximation``
 HESSIANS = ("exact", "limited-memory")
@@ -165,15 +165,25 @@ def _check_options(cost, hessian, max_iter, tol, actuators, vehicle):
     if not isinstance(tol, (int, float)) or isinstance(tol, bool):
         raise ValueError(f"tol must be a positive number, got {tol!r}")
     check_positive("tol", tol)
+    reason = refusal(vehicle, actuators)
+    if reason:
+        raise ValueError(f"no clairvoyant bound: {reason}")
+
+
+def refusal(vehicle, actuators) -> str | None:
+    """Why the clairvoyant bound is not posed for ``vehicle`` with ``actuators``, or
+    ``None``: it predicts one road input on the exact discretisation of a linear car, and
+    schedules ideal actuators' damping (an MR damper's: :func:`ocp.optimize.mr_bound.
+    bound_refusal`)."""
     if vehicle.nw != 1:
-        raise ValueError(f"the clairvoyant bound is posed for one road input (the quarter car, "
-                         f"the seat model); {vehicle.name} has {vehicle.nw}")
+        return f"it is posed for one road input; {vehicle.name} has {vehicle.nw}"
     reason = get_integrator("zoh").supports(vehicle)
     if reason:
-        raise ValueError(f"the bound needs the exact discretisation: {reason}")
+        return f"it needs the exact discretisation: {reason}"
     if any(a.continuous for a in actuators):
-        raise ValueError("the clairvoyant bound is posed for ideal semi-active actuators "
-                         "(damping in [b_min, b_max]); an MR damper's states are not in it")
+        return ("it is posed for ideal semi-active actuators (damping in [b_min, b_max]); "
+                "an MR damper's states are not in it")
+    return None
 
 
 def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,

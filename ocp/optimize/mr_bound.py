@@ -17,9 +17,9 @@ beat it, and :func:`mr_bound`'s users should check, as ``bench_mpc_mr.py`` does)
 """
 from __future__ import annotations
 
-from controllers.mpc.mr_band import quasi_static_range
+from controllers.mpc.mr_band import quasi_static_range, voltage_controlled
 from models.actuators.ideal import SemiActiveActuator
-from ocp.optimize.bound import BoundResult, clairvoyant_bound
+from ocp.optimize.bound import BoundResult, clairvoyant_bound, refusal
 
 __all__ = ["mr_band_actuators", "mr_bound", "bound_refusal", "bound_for"]
 
@@ -35,7 +35,7 @@ def mr_band_actuators(actuators) -> tuple:
     """
     out, found = [], False
     for a in actuators:
-        if getattr(a, "continuous", False) and a.controllable:
+        if voltage_controlled(a):
             b_min, b_max = quasi_static_range(a)
             out.append(SemiActiveActuator(b_min=b_min, b_max=b_max))
             found = True
@@ -59,13 +59,14 @@ def mr_bound(road, vehicle, actuators, **options) -> BoundResult:
 
 def bound_refusal(vehicle, actuators) -> str | None:
     """Why no bound is posed for ``vehicle`` with ``actuators``, or ``None``: an MR damper
-    without a voltage input has nothing to schedule; the bound predicts one road input."""
+    without a voltage input has nothing to schedule; else the clairvoyant bound's
+    :func:`~ocp.optimize.bound.refusal` of the car (its MR dampers as their quasi-static
+    ranges)."""
     passive_mr = [a.label for a in actuators if a.continuous and not a.controllable]
     if passive_mr:
         return f"the {passive_mr[0]} has no voltage input: there is nothing to schedule"
-    if vehicle.nw != 1:
-        return f"it is posed for one road input; {vehicle.name} has {vehicle.nw}"
-    return None
+    mr = any(voltage_controlled(a) for a in actuators)
+    return refusal(vehicle, mr_band_actuators(actuators) if mr else actuators)
 
 
 def bound_for(road, vehicle, actuators, **options) -> BoundResult:
@@ -80,5 +81,5 @@ def bound_for(road, vehicle, actuators, **options) -> BoundResult:
     reason = bound_refusal(vehicle, actuators)
     if reason:
         raise ValueError(f"no clairvoyant bound: {reason}")
-    solve = mr_bound if any(a.continuous for a in actuators) else clairvoyant_bound
+    solve = mr_bound if any(voltage_controlled(a) for a in actuators) else clairvoyant_bound
     return solve(road, vehicle, actuators=actuators, **options)

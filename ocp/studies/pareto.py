@@ -103,10 +103,8 @@ def check_bound(sweep: Sweep, seeds: int = 1) -> Sweep:
         vehicle, actuators, _ = probe.build(config)
         reason = bound_refusal(vehicle, actuators)
         if reason:
-            raise ValueError(f"no clairvoyant bound: {reason}")
-        if not vehicle.is_linear:
-            raise ValueError(f"the bound is posed for a linear car; {vehicle.name} with "
-                             f"{dict(config.values)} is not")
+            where = f" with {dict(config.values)}" if config.values else ""
+            raise ValueError(f"no clairvoyant bound{where}: {reason}")
     return probe
 
 
@@ -127,8 +125,8 @@ def bound_points(sweep: Sweep, *, seeds: int = 1, backend="local", workers: int 
     Raises
     ------
     ValueError
-        No bound for the sweep's car (:func:`~ocp.optimize.mr_bound.bound_refusal`), a
-        nonlinear vehicle, or ``seeds`` not in 1 … the sweep's seeds.
+        No bound for one of the sweep's cars (:func:`~ocp.optimize.mr_bound.bound_refusal`:
+        e.g. a nonlinear one), or ``seeds`` not in 1 … the sweep's seeds.
     """
     probe = check_bound(sweep, seeds)
     variants = sorted({c.values for c in probe.configurations()})
