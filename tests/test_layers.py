@@ -10,7 +10,7 @@ PACKAGES = ("models", "controllers", "ocp")
 #: bottom-up layers; a module may import from its own layer or any layer below it
 #: (``ocp.factory``, names → models and controllers — the MPCs with their compiled step —
 #: sits low so that studies can use it)
-LAYERS = ["models", "controllers", "ocp.integrators", "ocp.codegen", "ocp.factory", "ocp.sim",
+LAYERS = ["models", "controllers", "ocp.files", "ocp.integrators", "ocp.codegen", "ocp.factory", "ocp.sim",
           "ocp.export", "ocp.optimize", "ocp.studies", "ocp.plots", "ocp.cli", "ocp"]
 #: the only module allowed to import ocp.plots (the commands draw what they run)
 PLOT_USERS = {"ocp.cli.commands"}
