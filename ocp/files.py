@@ -30,10 +30,9 @@ def checked_output(path) -> Path:
     Raises
     ------
     ValueError
-        An empty name.
-    IsADirectoryError, OSError
-        A folder, or a path that exists and is not a regular file (``errno`` EEXIST),
-        both naming ``path``; ``FileNotFoundError`` when its folder does not exist.
+        An empty name, or a path that exists and is not a regular file.
+    IsADirectoryError, FileNotFoundError
+        ``path`` is a folder, or its folder does not exist (``filename`` names it).
     """
     if path is None or str(path).strip() == "":
         raise ValueError("an output file needs a name (got an empty one)")
@@ -41,8 +40,8 @@ def checked_output(path) -> Path:
     if path.is_dir():
         raise IsADirectoryError(21, "Is a directory", str(path))
     if path.exists() and not path.is_file():
-        raise OSError(17, "Not a regular file (the tool writes a file whole, then renames "
-                          "it into place)", str(path))
+        raise ValueError(f"cannot write {path}: not a regular file (the tool writes a file "
+                         f"whole under a temporary name, then renames it into place)")
     if not path.parent.is_dir():
         raise FileNotFoundError(2, "No such directory", str(path.parent))
     return path
