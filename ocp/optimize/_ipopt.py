@@ -1,6 +1,10 @@
 """Running a CasADi IPOPT solver, reading its outcome, and showing its progress (private)."""
 from __future__ import annotations
 
+import contextlib
+import signal
+import sys
+import threading
 import time
 
 import casadi as ca
@@ -12,10 +16,72 @@ __all__ = ["ACCEPTED", "solve", "IterationProgress"]
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
+class _Unless:
+    """A text stream passing whole lines on to ``stream``, but those holding ``word``
+    (CasADi writes a warning in pieces); :meth:`close` passes on an unfinished line."""
+
+    def __init__(self, stream, word: str):
+        self._stream, self._word, self._line = stream, word, ""
+
+    def write(self, text: str) -> int:
+        *lines, self._line = (self._line + text).split("\n")
+        for line in lines:
+            if self._word not in line:
+                self._stream.write(line + "\n")
+        return len(text)
+
+    def close(self) -> None:
+        if self._line and self._word not in self._line:
+            self._stream.write(self._line)
+        self._line = ""
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _interruptible():
+    """Ctrl-C during a solve is a ``KeyboardInterrupt`` once the solve returns.
+
+    CasADi turns a ``KeyboardInterrupt`` raised inside IPOPT's loop (from its own signal
+    check or from the iteration callback) into the status ``NonIpopt_Exception_Thrown``
+    and a warning line on stderr; it would read as a failed solve. In the main thread,
+    with Python's own SIGINT handler in force, the interrupt is recorded on its way, the
+    warning it causes is not printed, and it is raised again after the solve.
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    seen = []
+
+    def record(signum, frame):
+        seen.append(signum)
+        signal.default_int_handler(signum, frame)
+
+    signal.signal(signal.SIGINT, record)
+    stderr = _Unless(sys.stderr, "KeyboardInterruptException")
+    try:
+        with contextlib.redirect_stderr(stderr):
+            yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        stderr.close()
+    if seen:
+        raise KeyboardInterrupt
+
+
 def solve(solver, **arguments):
-    """Call ``solver(**arguments)``; return ``(solution, status, iterations, seconds)``."""
+    """Call ``solver(**arguments)``; return ``(solution, status, iterations, seconds)``.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Ctrl-C during the solve (:func:`_interruptible`), not a failed solve.
+    """
     start = time.perf_counter()
-    solution = solver(**arguments)
+    with _interruptible():
+        solution = solver(**arguments)
     seconds = time.perf_counter() - start
     stats = solver.stats()
     return (solution, str(stats.get("return_status", "unknown")),

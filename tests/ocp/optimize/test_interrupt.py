@@ -1,0 +1,74 @@
+"""Ctrl-C during an IPOPT solve is an interrupt, not a failed solve (exit 130, not 1)."""
+import io
+import contextlib
+import os
+import signal
+import threading
+import time
+
+import casadi as ca
+import pytest
+
+from ocp.optimize import _ipopt
+
+
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler in force (CI starts the suite with SIGINT ignored)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+def _slow_solver():
+    """An NLP IPOPT iterates on for seconds (about 1500 iterations, 14 s here): a
+    non-smooth objective and a tolerance it never reaches."""
+    x = ca.MX.sym("x", 400)
+    f = ca.sum1(ca.fabs(x[1:] - x[:-1] ** 2)) + ca.sum1(ca.fabs(1 - x))
+    return ca.nlpsol("slow", "ipopt", {"x": x, "f": f},
+                     {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-300,
+                      "ipopt.acceptable_iter": 0, "ipopt.max_iter": 3000,
+                      "ipopt.max_cpu_time": 120.0})
+
+
+def _interrupt_every(seconds: float, done: threading.Event) -> threading.Thread:
+    """SIGINT to this process every ``seconds`` until ``done`` (the first may land before
+    the solve starts on a loaded machine; one landing inside it is what is tested)."""
+    def run():
+        while not done.wait(seconds):
+            os.kill(os.getpid(), signal.SIGINT)
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_ctrl_c_inside_the_solve_raises_keyboard_interrupt_and_prints_nothing(python_sigint):
+    solver = _slow_solver()
+    err, done = io.StringIO(), threading.Event()
+    start = time.perf_counter()
+    with contextlib.redirect_stderr(err):
+        _interrupt_every(0.3, done)
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                _ipopt.solve(solver, x0=0.5)
+        finally:
+            done.set()
+    assert time.perf_counter() - start < 60.0
+    # IPOPT stopped because of the interrupt, inside its loop
+    assert solver.stats()["return_status"] == "NonIpopt_Exception_Thrown"
+    assert err.getvalue() == ""  # CasADi's KeyboardInterruptException warning is not shown
+    # the handler is Python's own again
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_without_an_interrupt_the_solve_and_other_stderr_lines_pass(python_sigint):
+    x = ca.MX.sym("x", 3)
+    solver = ca.nlpsol("quick", "ipopt", {"x": x, "f": ca.sumsqr(x - 1)},
+                       {"ipopt.print_level": 0, "print_time": False})
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        solution, status, iterations, _ = _ipopt.solve(solver, x0=0)
+        print("a warning of ours", file=__import__("sys").stderr)
+    assert status == "Solve_Succeeded" and iterations >= 1
+    assert float(solution["x"][0]) == pytest.approx(1.0)
+    assert err.getvalue() == "a warning of ours\n"
