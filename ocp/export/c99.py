@@ -13,7 +13,12 @@
 * ``bench.c`` — the time per controller step and per plant step on the machine it runs
   on (C99 ``clock()``, a synthetic road);
 * ``Makefile``, ``CMakeLists.txt``, ``README.md`` (the API, the sample time, the units, an
-  ECU loop).
+  ECU loop);
+* ``.semiactive-export.json`` — the checksum of every file written, so that exporting into
+  the folder again replaces them and nothing else (a file the user changed or added under
+  one of these names, or a symbolic link, is refused: :mod:`ocp.files`).
+
+Each file is written whole or not at all (a temporary name, then renamed).
 
 :func:`ocp.export.loader.load_export` compiles the written sources and runs them in our
 loop, so an export is tested against the simulation it came from.
@@ -22,6 +27,7 @@ from __future__ import annotations
 
 import os
 import re
+import tempfile
 from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 
@@ -31,6 +37,7 @@ import numpy as np
 from controllers.base import Controller
 from models._validation import check_positive
 from ocp.export.templates import API_C, API_H, BENCH_C, CMAKE, MAIN_C, MAKEFILE, README
+from ocp.files import MANIFEST, check_owned_folder, write_owned_folder
 from ocp.sim.assembly import actuator_state0, command_controller, command_plant
 from ocp.sim.checks import check_command_input, checked_step_size, choose_integration
 
@@ -95,11 +102,38 @@ def _casts(match: re.Match) -> str:
     return match.group(0) + "".join(f"\n  (void){n};" for n in names)
 
 
-def _use_every_parameter(path: Path) -> None:
+def _use_every_parameter(code: str) -> str:
     """Mark every parameter of the generated functions used (CasADi's kernels take every
     work array, used or not), so that the sources build cleanly with ``-Wall -Wextra
     -Werror``: a ``(void)`` cast per parameter, the code otherwise unchanged."""
-    path.write_text(_DEFINITION.sub(_casts, path.read_text()))
+    return _DEFINITION.sub(_casts, code)
+
+
+def _names(prefix: str) -> dict:
+    """``{file name: template}`` of an export (``None``: CasADi's generated code), after
+    refusing a prefix whose names collide with the fixed ones (``main`` would write
+    ``main.c`` twice) or whose CMake library would be the ``m`` it links."""
+    names = [(f"{prefix}_model.c", None), (f"{prefix}_model.h", None), (f"{prefix}.h", API_H),
+             (f"{prefix}.c", API_C), ("main.c", MAIN_C), ("bench.c", BENCH_C),
+             ("Makefile", MAKEFILE), ("CMakeLists.txt", CMAKE), ("README.md", README)]
+    taken = [n for n, _ in names]
+    twice = sorted({n for n in taken if taken.count(n) > 1})
+    if twice or prefix == "m":
+        why = (f"its file {twice[0]} is one of the export's own" if twice
+               else "its library would be libm, which the export links")
+        raise ValueError(f"prefix {prefix!r} cannot be used: {why}; choose another prefix")
+    return dict(names)
+
+
+def _generated(functions, name: str) -> dict:
+    """``{file name: text}`` of CasADi's C code of ``functions`` in ``name`` (``.c``) and
+    its header, generated in a scratch folder."""
+    cg = ca.CodeGenerator(name, {"with_header": True, "casadi_real": "double"})
+    for f in functions:
+        cg.add(f)
+    with tempfile.TemporaryDirectory(prefix="semiactive-codegen-") as scratch:
+        cg.generate(scratch + os.sep)
+        return {p.name: p.read_text() for p in Path(scratch).iterdir()}
 
 
 def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
@@ -113,7 +147,9 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         As :func:`ocp.sim.simulate.simulate`; the controller must be a compiled law
         (:class:`~controllers.base.Controller`).
     directory : path-like
-        Created if needed; files of the same names are replaced, nothing else is touched.
+        A new or empty folder (created), or one that holds an export: the files that
+        export wrote are replaced (or removed), nothing else is touched
+        (:func:`ocp.files.check_owned_folder`; its record is ``.semiactive-export.json``).
     dt : float
         The sample time the code runs at [s].
     integrator, substeps
@@ -124,7 +160,10 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
     Raises
     ------
     ValueError
-        Bad input (as ``simulate``), or a numeric controller.
+        Bad input (as ``simulate``), a numeric controller, a prefix whose files collide
+        with the fixed ones, or a folder that holds files the export did not write.
+    OSError
+        ``directory`` cannot be created or written (``filename`` names it).
     """
     if not isinstance(controller, Controller):
         raise ValueError(f"only a compiled law exports to C; "
@@ -132,6 +171,8 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
     if not (isinstance(prefix, str) and _PREFIX.match(prefix)):
         raise ValueError(f"prefix must be a C identifier in lower case (≤ 21 characters), "
                          f"got {prefix!r}")
+    templates = _names(prefix)
+    check_owned_folder(directory, templates)
     dt = check_positive("dt", dt)
     actuators = tuple(actuators) if actuators is not None else vehicle.default_actuators()
     if len(actuators) != vehicle.nu:
@@ -147,13 +188,8 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
                        ctrl.name_in(), ctrl.name_out())
     plant = ca.Function(f"{prefix}_plant_eval", plant.sx_in(), plant.call(plant.sx_in()),
                         plant.name_in(), plant.name_out())
-    out = Path(directory).expanduser()
-    out.mkdir(parents=True, exist_ok=True)
-    cg = ca.CodeGenerator(f"{prefix}_model.c", {"with_header": True, "casadi_real": "double"})
-    cg.add(ctrl)
-    cg.add(plant)
-    cg.generate(str(out) + os.sep)
-    _use_every_parameter(out / f"{prefix}_model.c")
+    texts = _generated((ctrl, plant), f"{prefix}_model.c")
+    texts[f"{prefix}_model.c"] = _use_every_parameter(texts[f"{prefix}_model.c"])
 
     nx, nu, ny = vehicle.nx, vehicle.nu, len(vehicle.output_names)
     na, nc = actuator_state0(actuators, dt).size, law.c0.size
@@ -186,12 +222,11 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         CTRL_W=max(ctrl.sz_w(), 1), PLANT_ARG=plant.sz_arg(), PLANT_RES=plant.sz_res(),
         PLANT_IW=max(plant.sz_iw(), 1), PLANT_W=max(plant.sz_w(), 1),
     )
-    written = {f"{prefix}.h": API_H, f"{prefix}.c": API_C, "main.c": MAIN_C,
-               "bench.c": BENCH_C, "Makefile": MAKEFILE, "CMakeLists.txt": CMAKE,
-               "README.md": README}
-    for name, template in written.items():
-        (out / name).write_text(template.format(**subs))
-    files = (f"{prefix}_model.c", f"{prefix}_model.h", *written)
+    texts.update({name: template.format(**subs) for name, template in templates.items()
+                  if template is not None})
+    out = Path(directory).expanduser()
+    write_owned_folder(out, {name: texts[name].encode() for name in templates})
+    files = (*templates, MANIFEST)
     return ExportResult(directory=out.resolve(), files=files, prefix=prefix,
                         sizes=dict(nx=nx, na=na, nc=nc, nu=nu, ny=ny, nw=vehicle.nw),
                         dt=float(dt),
