@@ -9,11 +9,14 @@ its own sample time.
 from __future__ import annotations
 
 import csv
+import io
 import math
+from array import array
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 __all__ = ["MIN_SAMPLES", "CSV_COLUMNS", "CSV_OPTIONAL", "load_csv"]
 
@@ -141,10 +144,13 @@ def _records(t, x, v, force, voltage, v_max: float | None) -> list:
     return records
 
 
-def load_csv(path) -> dict:
+def load_csv(path, progress: bool = False) -> dict:
     """Read a record from CSV: a header row naming ``t, x, v, force`` and optionally
     ``voltage`` (SI units, any order, case-insensitive; other columns are ignored),
     then one row of numbers per sample.
+
+    The file is read row by row into arrays (8 bytes a value): its text is never held
+    whole. ``progress`` shows a bar over the file's bytes (on a terminal).
 
     Returns
     -------
@@ -154,22 +160,54 @@ def load_csv(path) -> dict:
     Raises
     ------
     ValueError
-        Empty file, a required column missing or repeated, a row of the wrong length,
-        a non-numeric or non-finite cell (its line and column named), fewer than
-        :data:`MIN_SAMPLES` data rows.
+        Empty file, not UTF-8 text (a binary file), a required column missing or
+        repeated, a row of the wrong length, a non-numeric or non-finite cell (its line
+        and column named), fewer than :data:`MIN_SAMPLES` data rows; the file named.
     """
     path = Path(path)
-    with open(path, newline="") as fh:
-        rows = [(i + 1, row) for i, row in enumerate(csv.reader(fh))
-                if any(cell.strip() for cell in row)]
-    if not rows:
+    with open(path, "rb") as raw, tqdm(total=path.stat().st_size, unit="B", unit_scale=True,
+                                       desc=f"reading {path.name}", leave=False,
+                                       disable=None if progress else True) as bar:
+        text = io.TextIOWrapper(raw, encoding="utf-8", newline="")
+        try:
+            data, count = _parse(path, csv.reader(text), lambda: bar.update(raw.tell() - bar.n))
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path} is not a text CSV file (byte 0x{exc.object[exc.start]:02x} "
+                             f"near offset {raw.tell()} is not UTF-8)") from None
+        except csv.Error as exc:
+            raise ValueError(f"{path} is not a CSV file: {exc}") from None
+        finally:
+            text.detach()
+    if count < MIN_SAMPLES:
+        raise ValueError(f"{path} has {count} data row(s); identification needs at least "
+                         f"{MIN_SAMPLES}")
+    return {name: np.frombuffer(values, dtype=float).copy() for name, values in data.items()}
+
+
+#: rows read between two updates of the progress bar
+_BAR_ROWS = 65_536
+
+
+def _parse(path: Path, reader, tick) -> tuple:
+    """``({column: array('d')}, data rows)`` of a CSV reader (:func:`load_csv`)."""
+    header = None
+    for line, row in enumerate(reader, start=1):
+        if any(cell.strip() for cell in row):
+            header = row
+            break
+    if header is None:
         raise ValueError(f"{path} is empty: expected a header row {','.join(CSV_COLUMNS)}"
                          f"[,{','.join(CSV_OPTIONAL)}] and data rows")
-    header = rows[0][1]
     columns = _columns(path, header)
-    data = {name: [] for name in columns}
-    for number, (line, row) in enumerate(rows[1:], start=1):
-        where = f"{path}, data row {number} (line {line})"
+    data = {name: array("d") for name in columns}
+    count = 0
+    for line, row in enumerate(reader, start=line + 1):
+        if not any(cell.strip() for cell in row):
+            continue
+        count += 1
+        if count % _BAR_ROWS == 0:
+            tick()
+        where = f"{path}, data row {count} (line {line})"
         if len(row) != len(header):
             raise ValueError(f"{where}: {len(row)} cells, the header has {len(header)}")
         for name, j in columns.items():
@@ -181,11 +219,8 @@ def load_csv(path) -> dict:
             if not math.isfinite(value):
                 raise ValueError(f"{where}, column {name!r}: {cell!r} is not finite")
             data[name].append(value)
-    count = len(rows) - 1
-    if count < MIN_SAMPLES:
-        raise ValueError(f"{path} has {count} data row(s); identification needs at least "
-                         f"{MIN_SAMPLES}")
-    return {name: np.array(values) for name, values in data.items()}
+    tick()
+    return data, count
 
 
 def _columns(path: Path, header: list) -> dict:

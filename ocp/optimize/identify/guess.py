@@ -46,6 +46,10 @@ class _Model:
     settings: tuple = ()
     #: parameters scaled together by the force gain of the initial refinement
     gain: tuple = ()
+    #: memory of the NLP and IPOPT's factorisation per collocation interval [B] (peak RSS
+    #: over records of 4 000 and 16 000 samples, marginal: 9.2 kB Bouc-Wen, 35 kB Spencer;
+    #: rounded up)
+    interval_bytes: int = 0
 
     def parameter_names(self) -> tuple:
         return tuple(f.name for f in fields(self.params) if f.name not in self.settings)
@@ -53,9 +57,10 @@ class _Model:
 
 _MODELS = {
     "bouc-wen": _Model("bouc-wen", BoucWen, BoucWenParams, "k0",
-                       gain=("alpha", "c0", "k0")),
+                       gain=("alpha", "c0", "k0"), interval_bytes=12_000),
     "spencer": _Model("spencer", Spencer, SpencerParams, "k1", settings=("v_max",),
-                      gain=("alpha_a", "alpha_b", "c0a", "c0b", "c1a", "c1b", "k0", "k1")),
+                      gain=("alpha_a", "alpha_b", "c0a", "c0b", "c1a", "c1b", "k0", "k1"),
+                      interval_bytes=45_000),
 }
 
 

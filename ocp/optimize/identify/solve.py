@@ -70,8 +70,10 @@ from dataclasses import dataclass, field, fields, replace
 import casadi as ca
 import numpy as np
 
-from models._validation import check_bool, check_choice, check_positive, check_positive_int
+from models._validation import (check_bool, check_choice, check_memory, check_positive,
+                                check_positive_int)
 from ocp.optimize._ipopt import ACCEPTED as _ACCEPTED
+from ocp.optimize._ipopt import IterationProgress
 from ocp.optimize._ipopt import solve as solve_ipopt
 from ocp.optimize.identify.data import _records, load_csv
 from ocp.optimize.identify.guess import _fixed, _guess, _initial, _model
@@ -184,7 +186,7 @@ class IdentificationResult:
 def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=None,
              max_iter: int = 300, tol: float = 1e-9, hessian: str = "gauss-newton",
              substeps: int = 1, refine_initial: bool = True,
-             ipopt_options: dict | None = None) -> IdentificationResult:
+             ipopt_options: dict | None = None, progress: bool = False) -> IdentificationResult:
     """Fit a Bouc-Wen or Spencer damper to measured force by IPOPT (direct collocation).
 
     ``x0`` is fitted through the force offset ``−k·x0`` (module docstring); ``A`` and
@@ -223,6 +225,8 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
         Refine the guess's force-linear parameters by linear least squares first.
     ipopt_options : dict, optional
         Further IPOPT options by name; they override the ones above.
+    progress : bool
+        Show IPOPT's iterations as a progress bar (on a terminal).
 
     Returns
     -------
@@ -234,7 +238,8 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
         Bad input: unknown model, mismatched lengths, non-finite values, t not strictly
         increasing or not uniform, fewer than :data:`MIN_SAMPLES` samples, voltage
         missing (Spencer) or outside ``[0, v_max]``, unknown or all parameters fixed, a
-        free parameter not positive in ``initial``.
+        free parameter not positive in ``initial``, a record whose NLP would not fit in
+        memory (refused before it is built).
     IdentificationError
         IPOPT did not converge, or its answer is not finite.
     """
@@ -249,6 +254,11 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     check_bool("refine_initial", refine_initial)
     v_max = params0.v_max if spec.name == "spencer" else None
     records = _records(t, x, v, force, voltage, v_max)
+    samples = sum(r.n for r in records)
+    check_memory(f"identifying the {spec.name} damper on {samples:,} samples x {substeps} "
+                 f"substep(s)", samples * substeps * spec.interval_bytes,
+                 advice="identify on a shorter record (a few loops at each voltage are "
+                        "enough), or resample it")
     names = spec.parameter_names()
     free = tuple(n for n in names if n not in fixed)
     k_name = spec.stiffness
@@ -275,7 +285,9 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     nlp = _transcribe(mdl, records, sims, scale, m, theta, p_vec, F_all, f_rms)
     w, g, res = nlp["x"], nlp["g"], nlp["residual"]
     n_total = F_all.size
-    solver = _solver(nlp, n_total, hessian, max_iter, tol, ipopt_options)
+    bar = IterationProgress(w.numel(), g.numel(), max_iter, f"identifying {spec.name}",
+                            enabled=progress)
+    solver = _solver(nlp, n_total, hessian, max_iter, tol, ipopt_options, bar.callback)
     residual_fun = ca.Function("residual", [w], [res * f_rms])
     w0 = np.concatenate([theta0, nlp["x0"]])
     initial_rms = float(np.sqrt(np.mean(np.array(residual_fun(w0)) ** 2)))
@@ -284,8 +296,9 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     ubx = np.concatenate([ub, np.full(w.numel() - n_theta, np.inf)])
     build_seconds = time.perf_counter() - start
 
-    sol, status, iterations, solve_seconds = solve_ipopt(solver, x0=w0, lbx=lbx, ubx=ubx,
-                                                         lbg=0.0, ubg=0.0)
+    with bar:
+        sol, status, iterations, solve_seconds = solve_ipopt(solver, x0=w0, lbx=lbx, ubx=ubx,
+                                                             lbg=0.0, ubg=0.0)
     if status not in _ACCEPTED:
         raise IdentificationError(
             f"IPOPT did not identify the {spec.name} damper: {status} after {iterations} "
@@ -319,9 +332,10 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
 
 
 def _solver(nlp: dict, n_total: int, hessian: str, max_iter: int, tol: float,
-            ipopt_options: dict | None):
+            ipopt_options: dict | None, callback=None):
     """IPOPT (MUMPS, QAMD ordering) on ``½·|residual|² / N`` subject to the defects, with
-    the block-assembled ``jac_g`` and, for ``"gauss-newton"``, the Hessian ``Jᵣᵀ Jᵣ / N``."""
+    the block-assembled ``jac_g`` and, for ``"gauss-newton"``, the Hessian ``Jᵣᵀ Jᵣ / N``;
+    ``callback`` is IPOPT's iteration callback (a progress bar), if any."""
     w, g, res = nlp["x"], nlp["g"], nlp["residual"]
     opts = {"print_time": False, "jac_g": nlp["jac_g"],
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": tol,
@@ -329,6 +343,8 @@ def _solver(nlp: dict, n_total: int, hessian: str, max_iter: int, tol: float,
                       "hessian_approximation": ("limited-memory" if hessian == "limited-memory"
                                                 else "exact"),
                       **dict(ipopt_options or {})}}
+    if callback is not None:
+        opts["iteration_callback"] = callback
     if hessian == "gauss-newton":
         # ∇²L ≈ Jᵣᵀ Jᵣ / N: the residuals' curvature and the defects' (weighted by λ_g,
         # which vanish with the residual) dropped — constrained Gauss-Newton
@@ -369,7 +385,8 @@ def _parameter_map(free: tuple, params0, k_name: str, f_rms: float):
 
 def identify_csv(model: str, path, **kw) -> IdentificationResult:
     """:func:`identify` on a record read by :func:`load_csv` (``voltage`` from its column
-    when there is one); keyword arguments go to :func:`identify`."""
-    data = load_csv(path)
+    when there is one, a bar over the file with ``progress=True``); keyword arguments go
+    to :func:`identify`."""
+    data = load_csv(path, progress=kw.get("progress", False))
     return identify(model, data["t"], data["x"], data["v"], data["force"],
                     data.get("voltage"), **kw)

@@ -375,3 +375,33 @@ def test_malformed_csv_is_a_value_error(tmp_path, case, message):
     path = _write(tmp_path / f"{case}.csv", header, rows)
     with pytest.raises(ValueError, match=message):
         load_csv(path)
+
+
+def test_a_record_whose_nlp_would_not_fit_is_refused_before_it_is_built(monkeypatch):
+    """A long record is refused by its NLP's measured memory per collocation interval,
+    before the guess, the transcription or IPOPT allocate (issue: identify on a 142 MB
+    CSV grew past 3.6 GB unchecked)."""
+    import time
+    import models._validation as validation
+    monkeypatch.setattr(validation, "available_memory", lambda: 200 * 2 ** 20)
+    n = 20_000  # 20 000 × 45 kB ≈ 900 MB for Spencer, 240 MB for Bouc-Wen
+    t = np.arange(n) * 1e-3
+    x = 0.01 * np.sin(2 * np.pi * t)
+    v = 0.01 * 2 * np.pi * np.cos(2 * np.pi * t)
+    start = time.perf_counter()
+    for model in ("spencer", "bouc-wen"):
+        with pytest.raises(ValueError, match=r"identifying the .* on 20,000 samples x 1 "
+                                             r"substep\(s\) needs about .* only 200 MiB"):
+            identify(model, t, x, v, 1e3 * v, 1.0 if model == "spencer" else None)
+    assert time.perf_counter() - start < 5.0  # nothing was built
+
+
+def test_a_binary_or_nul_csv_is_refused_naming_the_file(tmp_path):
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(b"t,x,v,force\n" + bytes(range(128, 256)) * 20)
+    with pytest.raises(ValueError, match=rf"{binary} is not a text CSV file"):
+        load_csv(binary)
+    nul = tmp_path / "nul.csv"
+    nul.write_bytes(b"t,x,v,force\n" + b"0,0,0,0\n" * 30 + b"1,2,\x003,4\n")
+    with pytest.raises(ValueError, match=rf"{nul}, data row 31 \(line 32\), column 'v'"):
+        load_csv(nul)
