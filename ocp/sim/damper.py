@@ -23,7 +23,15 @@ from ocp.codegen import build_cached, generated_source
 from ocp.integrators import get_integrator
 from ocp.integrators.implicit import IMPLICIT_METHODS
 
-__all__ = ["HysteresisLoop", "hysteresis_loop", "ForceTracking", "track_force"]
+__all__ = ["HysteresisLoop", "hysteresis_loop", "ForceTracking", "track_force",
+           "MAX_AMPLITUDE", "MAX_VELOCITY"]
+
+#: largest stroke amplitude [m] and peak piston velocity 2π·f·A [m/s] of a loop: the
+#: damper models are fitted on strokes of ±15–25 mm below 0.5 m/s, and a car damper
+#: strokes less than ±0.15 m below about 2 m/s on any road; far beyond, the hysteresis
+#: states leave the range where the models mean anything (Spencer's run non-finite at a
+#: 10 m stroke at 2.5 Hz)
+MAX_AMPLITUDE, MAX_VELOCITY = 0.5, 10.0
 
 
 @dataclass
@@ -103,7 +111,8 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
     frequency : float
         Stroke frequency [Hz] (default 2.5, Spencer's validation case).
     amplitude : float
-        Stroke amplitude [m] (default 0.015).
+        Stroke amplitude [m] (default 0.015; at most :data:`MAX_AMPLITUDE`, and
+        ``2π·frequency·amplitude`` at most :data:`MAX_VELOCITY` [m/s]).
     voltage : float
         Command voltage [V], within the damper's range.
     cycles : int
@@ -118,6 +127,11 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
     """
     frequency = check_positive("frequency", frequency)
     amplitude = check_positive("amplitude", amplitude)
+    if amplitude > MAX_AMPLITUDE or 2 * np.pi * frequency * amplitude > MAX_VELOCITY:
+        raise ValueError(f"a {amplitude:g} m stroke at {frequency:g} Hz (peak velocity "
+                         f"{2 * np.pi * frequency * amplitude:.3g} m/s) is beyond any damper "
+                         f"the models describe: at most {MAX_AMPLITUDE:g} m and "
+                         f"{MAX_VELOCITY:g} m/s")
     dt = check_positive("dt", dt)
     voltage = check_finite("voltage", voltage)
     lo, hi = damper.voltage_range

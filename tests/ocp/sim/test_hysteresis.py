@@ -86,3 +86,16 @@ def test_loop_validation_and_memoryless_model():
     loop = hysteresis_loop(Bingham())
     p = Bingham().params
     np.testing.assert_allclose(loop.force, p.fc * np.sign(loop.v) + p.c0 * loop.v + p.f0)
+
+
+@pytest.mark.parametrize("damper", [Spencer(), BoucWen(), Bingham()], ids=lambda d: d.name)
+def test_a_stroke_beyond_any_damper_is_refused_and_the_largest_accepted_runs(damper):
+    """``damper --amplitude 1e9`` was an internal error (non-finite forces); the largest
+    stroke and velocity accepted simulate finitely for every model."""
+    from ocp.sim.damper import MAX_AMPLITUDE, MAX_VELOCITY
+    for amplitude, frequency in ((1e9, 2.5), (10.0, 2.5), (0.4, 5.0)):  # 10 m; 12.6 m/s
+        with pytest.raises(ValueError, match="beyond any damper the models describe"):
+            hysteresis_loop(damper, amplitude=amplitude, frequency=frequency)
+    edge = hysteresis_loop(damper, amplitude=MAX_AMPLITUDE,
+                           frequency=MAX_VELOCITY / (2 * np.pi * MAX_AMPLITUDE))
+    assert np.all(np.isfinite(edge.force)) and edge.peak_force > 0
