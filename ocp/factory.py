@@ -58,13 +58,24 @@ def compiled_laws() -> tuple:
                  if isinstance(make(actuators), Controller))
 
 
-def parse_overrides(items) -> dict:
-    """``["bs=1500", "ms=350"]`` -> ``{"bs": "1500", "ms": "350"}`` (values checked later)."""
+def parse_overrides(items, option: str = "--set") -> dict:
+    """``["bs=1500", "ms=350"]`` -> ``{"bs": "1500", "ms": "350"}`` (values checked later).
+
+    Raises
+    ------
+    ValueError
+        An item that is not ``FIELD=VALUE``, or a field given twice (as a sweep's
+        ``--grid`` refuses it: the last value silently winning would hide a typo);
+        ``option`` names the command-line option in the message.
+    """
     out = {}
     for item in items or ():
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
-            raise ValueError(f"--set expects FIELD=VALUE, got {item!r}")
+            raise ValueError(f"{option} expects FIELD=VALUE, got {item!r}")
+        if name.strip() in out:
+            raise ValueError(f"{option} {name.strip()} is given twice "
+                             f"({out[name.strip()]} and {value.strip()})")
         out[name.strip()] = value.strip()
     return out
 
