@@ -10,21 +10,41 @@ The layers, bottom-up (each imports only from those below it):
 * :mod:`ocp.studies` — comparisons, the lag study, the thesis reproduction;
 * :mod:`ocp.plots` (figures; no computing module imports it) and :mod:`ocp.cli`.
 """
-from ocp.codegen import build, cache_directory
-from ocp.integrators import get_integrator, integrator_names
-from ocp.optimize import (BoundError, BoundResult, IdentificationError, IdentificationResult,
-                          MultiStartBound, TuningResult, bound_from_starts, clairvoyant_bound,
-                          damping_schedule, identify_csv, mr_bound, replay, tune_fuzzy)
-from ocp.optimize.identify import identify
-from ocp.sim import (MR_SUBSTEP, BatchResult, SimulationError, SimulationResult,
-                     compute_metrics, hysteresis_loop, ride_cost_of, scipy_replay, simulate,
-                     simulate_batch, track_force)
-from ocp.studies import compare, comparison_table, gain_fraction, lag_study, reproduce
+from __future__ import annotations
 
-__all__ = ["simulate", "simulate_batch", "BatchResult", "SimulationResult", "SimulationError",
-           "MR_SUBSTEP", "compute_metrics", "ride_cost_of", "hysteresis_loop", "track_force",
-           "scipy_replay", "clairvoyant_bound", "bound_from_starts", "MultiStartBound",
-           "mr_bound", "BoundResult", "BoundError", "damping_schedule", "replay",
-           "tune_fuzzy", "TuningResult", "identify", "identify_csv", "IdentificationResult",
-           "IdentificationError", "compare", "comparison_table", "gain_fraction", "lag_study",
-           "reproduce", "build", "cache_directory", "get_integrator", "integrator_names"]
+import importlib
+
+#: public name -> the module it lives in; imported on first use (PEP 562), so that
+#: ``import ocp`` — and the ``semiactive`` command, which starts by importing this package —
+#: costs nothing until a name is used
+_HOMES = {
+    "ocp.codegen": ("build", "cache_directory"),
+    "ocp.integrators": ("get_integrator", "integrator_names"),
+    "ocp.optimize": ("BoundError", "BoundResult", "IdentificationError",
+                     "IdentificationResult", "MultiStartBound", "TuningResult",
+                     "bound_from_starts", "clairvoyant_bound", "damping_schedule",
+                     "identify_csv", "mr_bound", "replay", "tune_fuzzy"),
+    "ocp.optimize.identify": ("identify",),
+    "ocp.sim": ("MR_SUBSTEP", "BatchResult", "SimulationError", "SimulationResult",
+                "compute_metrics", "hysteresis_loop", "ride_cost_of", "scipy_replay",
+                "simulate", "simulate_batch", "track_force"),
+    "ocp.studies": ("compare", "comparison_table", "gain_fraction", "lag_study", "reproduce"),
+}
+_HOME = {name: module for module, names in _HOMES.items() for name in names}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str):
+    """The public name ``name``, imported from its module on first use."""
+    try:
+        module = _HOME[name]
+    except KeyError:
+        raise AttributeError(f"module 'ocp' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
