@@ -93,6 +93,8 @@ def cache_directory(cache_dir: str | os.PathLike | None = None) -> Path:
     """The cache directory: the argument, else ``$SEMIACTIVE_CACHE``, else the user cache."""
     chosen = cache_dir or os.environ.get(CACHE_ENV) or platformdirs.user_cache_dir("semiactive")
     path = Path(chosen).expanduser().resolve()
+    if path.exists() and not path.is_dir():  # mkdir would say "File exists"
+        raise NotADirectoryError(20, "Not a directory", str(path))
     path.mkdir(parents=True, exist_ok=True)
     return path
 

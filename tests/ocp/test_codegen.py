@@ -88,3 +88,11 @@ def test_nothing_written_to_cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     simulate(ISO8608Road(), duration=1.0, cache_dir=tmp_path / "cache")
     assert [p.name for p in tmp_path.iterdir()] == ["cache"]
+
+
+def test_a_cache_directory_that_is_a_file_is_named_as_not_a_directory(tmp_path):
+    a_file = tmp_path / "cache"
+    a_file.write_text("mine")
+    with pytest.raises(NotADirectoryError) as info:
+        cache_directory(a_file)
+    assert info.value.filename == str(a_file) and a_file.read_text() == "mine"
