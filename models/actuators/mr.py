@@ -8,7 +8,9 @@ Per sample:
 1. the controller demands a car force ``u*`` (N, on the body, ``u·v_rel ≤ 0`` when
    dissipative); the damper must then produce ``F* = F_rest − u*/s``;
 2. the damper's inverse model (:meth:`models.dampers.Damper.command_for_force`) turns
-   ``F*`` and the current internal state into a command voltage, held over the sample;
+   ``F*`` and the current internal state into a command voltage, held over the sample
+   (0 V for an ``F*`` within the damper's force resolution of its off-state force, e.g.
+   :data:`models.dampers.spencer.FORCE_RESOLUTION`: the car sees ``s`` times it);
 3. over the sample the car feels ``u = −s·(F(x, ẋ, z, u_v) − F_rest)``, with ``x`` the
    stroke (``xs − xu`` from the static equilibrium) and ``ẋ = v_rel``.
 

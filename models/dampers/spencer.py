@@ -16,7 +16,11 @@ laboratory damper.
 
 **Inverse model** (thesis §3.4, future work there): :func:`filtered_voltage_for_force`
 solves ``F(u_f) = F*`` for the filtered voltage given the internal state (a quadratic),
-and :func:`command_voltage` inverts the first-order voltage filter over one sample.
+and :func:`command_voltage` inverts the first-order voltage filter over one sample. A
+demand within the damper's force resolution :data:`FORCE_RESOLUTION` of its off-state
+(0 V) force is met with 0 V: at rest (``ẋ = 0``, ``z = 0``) the voltage moves the force
+by nothing, and without the deadband a demand of round-off (1e-14 N) chose between 0 V
+and full voltage by its last bit.
 """
 from __future__ import annotations
 
@@ -25,11 +29,19 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from models._validation import check_fields
+from models._validation import check_fields, check_positive
 from models.dampers.base import Damper
 from models.dampers.bouc_wen import hysteretic_rate
 
-__all__ = ["SpencerParams", "Spencer", "filtered_voltage_for_force", "command_voltage"]
+__all__ = ["SpencerParams", "Spencer", "FORCE_RESOLUTION", "filtered_voltage_for_force",
+           "command_voltage"]
+
+#: the inverse model's force resolution ΔF [N] (:func:`filtered_voltage_for_force`): 0.06 %
+#: of the damper's 1.69 kN peak on Spencer's validation stroke (2.5 Hz × 1.5 cm, 2.25 V),
+#: the force its off-state dashpots in series (c0a·c1a/(c0a + c1a) = 1.95 kN·s/m) give at
+#: 0.5 mm/s; over 1e13 times the round-off of a demand at rest, and below any force a law
+#: asks for on a road (tens to hundreds of N)
+FORCE_RESOLUTION = 1.0
 
 
 @dataclass(frozen=True)
@@ -135,31 +147,50 @@ class Spencer(Damper):
         return command_voltage(p, z[2], target, dt)
 
 
-def filtered_voltage_for_force(p: SpencerParams, x, v, y, z, force):
+def filtered_voltage_for_force(p: SpencerParams, x, v, y, z, force,
+                               resolution: float = FORCE_RESOLUTION):
     """The filtered voltage ``u_f ∈ [0, v_max]`` at which the damper delivers ``force``.
 
     ``F(u) = (c1a + c1b u)(P0 + P1 u)/(D0 + D1 u) + k1 (x − x0)`` with
     ``P0 = αa z + c0a ẋ + k0 (x − y)``, ``P1 = αb z + c0b ẋ``, ``D0 = c0a + c1a``,
-    ``D1 = c0b + c1b``: setting ``F(u) = force`` is the quadratic
+    ``D1 = c0b + c1b``: setting ``F(u) = F*`` is the quadratic
     ``a u² + b u + c = 0``, ``a = c1b P1``, ``b = c1a P1 + c1b P0 − G D1``,
-    ``c = c1a P0 − G D0``, ``G = force − k1 (x − x0)``. When ``F(0) − force`` and
-    ``F(v_max) − force`` differ in sign exactly one root lies in the range (taken from
+    ``c = c1a P0 − G D0``, ``G = F* − k1 (x − x0)``. When ``F(0) − F*`` and
+    ``F(v_max) − F*`` differ in sign exactly one root lies in the range (taken from
     the cancellation-free pair ``q/a``, ``c/q``, ``q = −(b + sgn(b)√(b² − 4ac))/2``);
     otherwise the force is out of reach and the nearer end of the range is returned.
+
+    **Deadband.** The target ``F*`` is the demand ``force`` [N] drawn in to the off-state
+    force ``F(0)`` within the force resolution ``ΔF`` = ``resolution`` [N, > 0; of the
+    damper's own force: a car's MR actuator, which divides its demand by the force scale
+    ``s``, sees ``s·ΔF``]. With ``d = force − F(0)``,
+
+        F* = F(0) + d·clip(|d|/ΔF − 1, 0, 1)
+
+    — 0 V (exactly) for ``|d| ≤ ΔF``, the demand itself for ``|d| ≥ 2ΔF``, and between
+    them a continuous, increasing blend (slope ≤ 3), so the voltage is a continuous
+    function of the demand and the delivered force misses a reachable one by at most
+    ``ΔF``. At rest (``ẋ = 0``, ``z = 0``: ``P1 = 0``) ``F`` hardly depends on ``u``, so
+    without it a demand of round-off would pick 0 V or ``v_max`` by its last bit.
 
     Works on floats (returns a float) and on CasADi SX/MX (returns an expression), so the
     compiled closed loop runs the very same inverse.
     """
+    resolution = check_positive("resolution", resolution)
     symbolic = any(isinstance(a, (ca.SX, ca.MX)) for a in (x, v, y, z, force))
-    G = force - p.k1 * (x - p.x0)
     P0 = p.alpha_a * z + p.c0a * v + p.k0 * (x - y)
     P1 = p.alpha_b * z + p.c0b * v
     D0, D1 = p.c0a + p.c1a, p.c0b + p.c1b
 
-    def excess(u):
-        return (p.c1a + p.c1b * u) * (P0 + P1 * u) / (D0 + D1 * u) - G
+    def delivered(u):
+        return (p.c1a + p.c1b * u) * (P0 + P1 * u) / (D0 + D1 * u) + p.k1 * (x - p.x0)
 
-    lo, hi = excess(0.0), excess(p.v_max)
+    off = delivered(0.0)
+    d = force - off
+    # the deadband: F* = F(0) + d·clip(|d|/ΔF − 1, 0, 1), d = force − F(0)
+    target = off + d * ca.fmin(ca.fmax(ca.fabs(d) / resolution - 1.0, 0.0), 1.0)
+    G = target - p.k1 * (x - p.x0)
+    lo, hi = off - target, delivered(p.v_max) - target
     a, b, c = p.c1b * P1, p.c1a * P1 + p.c1b * P0 - G * D1, p.c1a * P0 - G * D0
     sgn_b = ca.if_else(b >= 0, 1.0, -1.0)
     q = -0.5 * (b + sgn_b * ca.sqrt(ca.fmax(b * b - 4.0 * a * c, 0.0)))
@@ -169,6 +200,7 @@ def filtered_voltage_for_force(p: SpencerParams, x, v, y, z, force):
     root = ca.if_else(ca.logic_and(r1 >= 0.0, r1 <= p.v_max), r1, r2)
     nearer_end = ca.if_else(ca.fabs(lo) <= ca.fabs(hi), 0.0, p.v_max)
     u = ca.fmin(ca.fmax(ca.if_else(lo * hi <= 0.0, root, nearer_end), 0.0), p.v_max)
+    u = ca.if_else(ca.fabs(d) <= resolution, 0.0, u)
     return u if symbolic else float(u)
 
 

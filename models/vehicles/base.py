@@ -308,11 +308,20 @@ class Vehicle(ABC):
 
     def equilibrium(self, w) -> np.ndarray:
         """Static equilibrium [SI state] on the road heights ``w`` [m] under the wheels (a
-        number, or one per road input): ``A x + L w = 0``, solved for this ``w``."""
-        lin = self.linear
-        if self.nw == 1:
-            return np.linalg.solve(lin.A, -lin.L[:, 0] * float(np.asarray(w).reshape(-1)[0]))
-        return np.linalg.solve(lin.A, -lin.L @ np.asarray(w, dtype=float).reshape(self.nw))
+        number, or one per road input): ``x = E w`` (:attr:`road_equilibrium_matrix`, the
+        solution of ``A x + L w = 0`` to round-off).
+
+        The product is summed from ``+0.0`` over the wheels in order, each term
+        ``E[:, j]·w[j]`` rounded on its own (no BLAS, no fused multiply-add): the arithmetic
+        of an export's ``<p>_plant_init`` (:mod:`ocp.export.templates`), so that a run and
+        its export start from the same bits.
+        """
+        w = np.asarray(w, dtype=float).reshape(self.nw)
+        E = self.road_equilibrium_matrix
+        x = np.zeros(self.nx)
+        for j in range(self.nw):
+            x = x + E[:, j] * w[j]
+        return x
 
     @property
     def output_labels(self) -> list:

@@ -63,7 +63,8 @@ class ExportResult:
         Sample time [s].
     equilibrium : ndarray
         ``E`` (nx × nw): the car at rest on the road heights ``w`` is ``E w``
-        (``<p>_plant_init``).
+        (``<p>_plant_init``: :meth:`~models.vehicles.base.Vehicle.equilibrium`, bit for
+        bit).
     """
 
     directory: Path

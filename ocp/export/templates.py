@@ -111,6 +111,9 @@ int {P}_controller_step({P}_controller *restrict state, const double *restrict x
   return status;
 }}
 
+/* X = [E w0; a0]: the sum from +0.0 over the wheels in order, a rounding per product and
+ * per sum (no contraction into fma: GCC's -std=c99 default), as semiactive's
+ * Vehicle.equilibrium computes it - the same bits */
 void {P}_plant_init(double *restrict X, const double *restrict w0) {{
   int i, j;
   for (i = 0; i < {PU}_NX; ++i) {{

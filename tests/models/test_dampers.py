@@ -4,6 +4,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from models.dampers import Bingham, BinghamParams, BoucWen, BoucWenParams, Spencer, SpencerParams
+from models.dampers.spencer import FORCE_RESOLUTION, command_voltage, filtered_voltage_for_force
 
 
 def test_bingham_force_formula():
@@ -105,6 +106,8 @@ def test_spencer_loop_has_the_published_shape():
     (lambda: BoucWenParams(A=float("nan")), "A must be finite"),
     (lambda: SpencerParams(eta=0.0), "eta must be positive"),
     (lambda: SpencerParams(gamma=-1.0), "gamma must be non-negative"),
+    (lambda: filtered_voltage_for_force(SpencerParams(), 0.0, 0.0, 0.0, 0.0, 0.0,
+                                        resolution=0.0), "resolution must be positive"),
 ])
 def test_bad_damper_parameters(make, match):
     with pytest.raises(ValueError, match=match):
@@ -112,23 +115,64 @@ def test_bad_damper_parameters(make, match):
 
 
 def test_spencer_inverse_model_round_trip():
-    """The filtered voltage that gives F(u) back is u, for reachable forces."""
-    from models.dampers.spencer import command_voltage, filtered_voltage_for_force
-
+    """The filtered voltage it picks gives the demanded force back: exactly beyond twice
+    the force resolution ΔF from the off-state force, to within ΔF nearer (the deadband)."""
     d = Spencer()
     p = d.params
     rng = np.random.default_rng(5)
-    for _ in range(50):
+    near = 0
+    for _ in range(200):
         x, v = rng.uniform(-0.015, 0.015), rng.uniform(-0.25, 0.25)
         y, z = x + rng.uniform(-0.005, 0.005), rng.uniform(-0.006, 0.006)
-        u = rng.uniform(0.0, p.v_max)
+        u = rng.uniform(0.0, p.v_max) * rng.choice([1.0, 1e-3])
         F = float(d.force(x, v, [y, z, u], 0.0))
         u_back = filtered_voltage_for_force(p, x, v, y, z, F)
-        assert float(d.force(x, v, [y, z, u_back], 0.0)) == pytest.approx(F, rel=1e-9, abs=1e-6)
+        got = float(d.force(x, v, [y, z, u_back], 0.0))
+        if abs(F - float(d.force(x, v, [y, z, 0.0], 0.0))) >= 2.0 * FORCE_RESOLUTION:
+            assert got == pytest.approx(F, rel=1e-9, abs=1e-6)
+        else:
+            near += 1
+            assert abs(got - F) <= FORCE_RESOLUTION
+    assert near >= 5  # the deadband's side of the check ran
     decay = np.exp(-p.eta * 0.02)
     cmd = command_voltage(p, 0.5, 1.2, 0.02)  # reachable in one 20 ms sample
     assert cmd + (0.5 - cmd) * decay == pytest.approx(1.2)
     assert command_voltage(p, 0.0, 2.25, 1e-4) == p.v_max  # clipped to the range
+
+
+@pytest.mark.parametrize("x, v, y, z", [(0.01, 0.2, 0.01, 0.004), (-0.005, -0.1, -0.004, -0.003),
+                                        (0.002, 0.03, 0.0, 0.001)])
+def test_spencer_inverse_is_continuous_across_its_deadband(x, v, y, z):
+    """Across ``F(0) ± 3ΔF`` the voltage is 0 within ΔF of the off-state force and moves
+    no faster than ``3 / min |∂F/∂u|`` (the blend's slope ≤ 3 over the forward model's
+    slope, by finite differences): no jump at the deadband's edges."""
+    import casadi as ca
+
+    d = Spencer()
+    p, r = d.params, FORCE_RESOLUTION
+    f0 = float(d.force(x, v, [y, z, 0.0], 0.0))
+    u_grid = np.linspace(0.0, p.v_max, 2001)
+    forward = np.array([float(d.force(x, v, [y, z, u], 0.0)) for u in u_grid])
+    slope = np.abs(np.diff(forward) / np.diff(u_grid)).min()  # N/V
+    assert slope > 10.0  # a state where the voltage has authority
+    F = ca.SX.sym("F")
+    inverse = ca.Function("inv", [F], [filtered_voltage_for_force(p, x, v, y, z, F)])
+    dd = np.linspace(-3.0 * r, 3.0 * r, 6001)
+    u = np.array(inverse.map(dd.size)(f0 + dd)).ravel()
+    assert np.all(u[np.abs(dd) < 0.999 * r] == 0.0)
+    assert np.abs(np.diff(u)).max() <= 3.0 * np.diff(dd).max() / slope * (1.0 + 1e-6)
+
+
+def test_spencer_inverse_at_rest_ignores_round_off():
+    """At rest (ẋ = 0, z = 0) the voltage barely moves the force; a demand of round-off
+    about the rest force, at a stroke of round-off either way and either sign of zero
+    velocity, is met with 0 V — not with 0 V or full voltage by its last bit."""
+    p = Spencer().params
+    rest = -p.k1 * p.x0
+    for x in (0.0, 5.2e-18, -5.2e-18, 2.4e-16):
+        for v in (0.0, -0.0, 5e-324, -5e-324):
+            for noise in (0.0, 1.6e-14, -1.6e-14, 1e-12, -1e-12):
+                assert filtered_voltage_for_force(p, x, v, 0.0, 0.0, rest + noise) == 0.0
 
 
 def test_inverse_model_tracks_a_demanded_force():

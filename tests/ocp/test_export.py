@@ -36,13 +36,16 @@ def _cases():
 def test_the_exported_loop_is_the_simulation(tmp_path, name):
     """Controller step, command held, plant step — driven from Python through ctypes, from
     the simulation's first state — against ``simulate`` (bit for bit where the command
-    path is the simulator's own: a lagged actuator, an MR damper's voltage)."""
+    path is the simulator's own: a lagged actuator, an MR damper's voltage). The export's
+    own start (``sa_plant_init``) is that state, bit for bit."""
     car, acts, controller, rtol = _cases()[name]
     duration = 0.5 if name.startswith("spencer") else 2.0
     sim = simulate(ROAD, car, controller, actuators=acts, duration=duration)
     exported = load_export(export_c(car, acts, controller, tmp_path / "out"))
     a0 = np.concatenate([np.asarray(a.initial_state(1e-3), dtype=float) for a in acts])
-    run = exported.run(ROAD.samples(1e-3, sim.t.size), X0=np.concatenate([sim.x[0], a0]))
+    w = ROAD.samples(1e-3, sim.t.size)
+    run = exported.run(w, X0=np.concatenate([sim.x[0], a0]))
+    assert exported.run(w[:2])["x"][0].tobytes() == sim.x[0].tobytes()
     for key, ours in (("x", sim.x), ("u", sim.u), ("u_demand", sim.u_demand)):
         np.testing.assert_allclose(run[key], ours, rtol=0, atol=rtol * np.abs(ours).max(),
                                    err_msg=key)
@@ -85,7 +88,7 @@ def test_main_c_built_by_its_makefile_runs_the_closed_loop(tmp_path, compiler):
     sim = simulate(ROAD, car, controller, duration=2.0)
     assert head[:5] == ["t", "x0", "x1", "x2", "x3"] and data.shape[0] == 2000
     np.testing.assert_allclose(data[:, 0], sim.t, rtol=0, atol=1e-15)
-    # main.c starts at e·w0, the simulator solves A x = −L w0: a rounding apart
+    assert data[0, 1:5].tobytes() == sim.x[0].tobytes()  # main.c starts where simulate does
     np.testing.assert_allclose(data[:, 1:5], sim.x, rtol=0,
                                atol=EXPORT_RTOL * np.abs(sim.x).max())
     np.testing.assert_allclose(data[:, 5], sim.u[:, 0], rtol=0,

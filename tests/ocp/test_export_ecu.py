@@ -96,10 +96,11 @@ def _symbols(nm, folder, objects, *flags):
 
 @pytest.mark.parametrize("vehicle, damper, name", _compiled_laws())
 def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, damper, name):
-    """Built strictly, ``main.c`` over 2 s of road, and the same sources run through
-    ``load_export``, equal ``simulate`` to ``EXPORT_RTOL`` of each signal's range (the
-    state, the applied force): a switching law that decided otherwise at one sample would
-    miss by its whole force step."""
+    """Built strictly, ``main.c`` over 2 s of road and the same sources run through
+    ``load_export`` start (``sa_plant_init``) where ``simulate`` does, bit for bit, and
+    equal it to ``EXPORT_RTOL`` of each signal's range (the state, the applied force): a
+    switching law that decided otherwise at one sample would miss by its whole force
+    step."""
     cc, nm = tools
     folder = tmp_path / "ecu"
     car, acts, controller, export = _export(folder, vehicle, damper, name)
@@ -114,9 +115,10 @@ def test_the_export_is_strict_c99_and_needs_only_libm(tmp_path, tools, vehicle, 
     lines = subprocess.run([str(folder / "sa_run"), str(folder / "road.txt")], capture_output=True,
                            text=True, check=True).stdout.splitlines()
     data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
-    a0 = np.concatenate([np.asarray(a.initial_state(1e-3), dtype=float).ravel() for a in acts])
-    loaded = load_export(export).run(w, X0=np.concatenate([sim.x[0], a0]))  # through ctypes
+    loaded = load_export(export).run(w)  # through ctypes
     nx, nu = car.nx, car.nu
+    for start in (data[0, 1:1 + nx], loaded["x"][0]):  # %.17g round-trips a double
+        assert start.tobytes() == sim.x[0].tobytes(), (start, sim.x[0])
     for got, ours in ((data[:, 1:1 + nx], sim.x), (data[:, 1 + nx:1 + nx + nu], sim.u),
                       (loaded["x"], sim.x), (loaded["u"], sim.u)):
         assert got.shape == ours.shape
