@@ -29,10 +29,10 @@ RK4_VS_EXACT_RTOL = 1e-5
 PSD_BAND_RTOL = 0.10
 #: fast (uniform-grid) harmonic sum vs the direct sum
 HARMONIC_RTOL = 1e-12
-#: the C export vs ``simulate``, relative to each signal's range: the exported ideal
-#: actuator applies −b*·v for its command b* where the simulator clips the demand into the
-#: same interval, and main.c starts at e·w0 where the simulator solves A x = −L w0 — one
-#: rounding apart, however long the run
+#: the C export vs ``simulate``, relative to each signal's range: both start from the same
+#: bits (E·w0 summed the same way), but the exported ideal actuator applies −b*·v for its
+#: command b* where the simulator clips the demand into the same interval — one rounding
+#: apart, however long the run
 EXPORT_RTOL = 1e-12
 
 #: |W| vs ISO 2631-1 Table 3 (three significant digits)

@@ -112,13 +112,19 @@ int {P}_controller_step({P}_controller *restrict state, const double *restrict x
 }}
 
 /* X = [E w0; a0]: the sum from +0.0 over the wheels in order, a rounding per product and
- * per sum (no contraction into fma: GCC's -std=c99 default), as semiactive's
- * Vehicle.equilibrium computes it - the same bits */
+ * per sum, as semiactive's Vehicle.equilibrium computes it - the same bits. The product
+ * is a statement of its own: C99 lets a compiler fuse a*b + c into an fma only within one
+ * expression (clang's default -ffp-contract=on does); GCC's gnu99 dialect fuses across
+ * statements, so the Makefile builds with -ffp-contract=off and CMakeLists.txt as strict
+ * C99 (no extensions) */
 void {P}_plant_init(double *restrict X, const double *restrict w0) {{
   int i, j;
   for (i = 0; i < {PU}_NX; ++i) {{
     X[i] = 0.0;
-    for (j = 0; j < {PU}_NW; ++j) X[i] += {P}_equilibrium[i * {PU}_NW + j] * w0[j];
+    for (j = 0; j < {PU}_NW; ++j) {{
+      const double product = {P}_equilibrium[i * {PU}_NW + j] * w0[j];
+      X[i] += product;
+    }}
   }}
   for (i = 0; i < {PU}_NA; ++i) X[{PU}_NX + i] = {P}_a0[i];
 }}
@@ -302,7 +308,7 @@ MAKEFILE = """\
 # Builds the example closed loop ({P}_run), the timing program ({P}_bench) and the library
 # (lib{P}.a) with any C99 compiler.
 CC ?= cc
-CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
+CFLAGS ?= -std=c99 -O2 -ffp-contract=off -Wall -Wextra -pedantic
 LDLIBS = -lm
 
 all: {P}_run {P}_bench lib{P}.a
@@ -330,6 +336,7 @@ cmake_minimum_required(VERSION 3.10)
 project({P} C)
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
 add_library({P} {P}.c {P}_model.c)
 target_link_libraries({P} m)
 add_executable({P}_run main.c)
