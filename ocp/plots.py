@@ -5,24 +5,57 @@ The functions draw into a given figure or a new :class:`matplotlib.figure.Figure
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
-from matplotlib import colormaps
+from matplotlib import colormaps, rcParams
+from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.figure import Figure
+
+from ocp.files import checked_output, replacing
 
 from ocp.studies.compare import TABLE_METRICS
 from ocp.studies.reproduce import CONTROLLERS
 from ocp.studies.thesis import ROAD_TITLES, ROADS
 
 __all__ = ["plot_result", "plot_comparison", "plot_ratios", "plot_hysteresis",
-           "plot_reproduction", "save"]
+           "plot_reproduction", "save", "figure_format", "check_figure_path"]
 
 _PANELS = (("comfort", "acceleration [m/s²]"), ("tire_deflection", "tyre deflection [m]"),
            ("suspension_travel", "suspension travel [m]"), ("force", "damper force [N]"))
 
 
+def figure_format(path) -> str:
+    """The format a figure at ``path`` is written in: its extension's (``png``, ``pdf``,
+    ``svg``...), or Matplotlib's default for a name without one.
+
+    Raises
+    ------
+    ValueError
+        An extension Matplotlib cannot write.
+    """
+    suffix = Path(path).suffix.lower().lstrip(".")
+    kind = suffix or rcParams["savefig.format"]
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if kind not in supported:
+        raise ValueError(f"cannot write {path}: unknown figure format {kind!r}; use a name "
+                         f"ending in {', '.join('.' + k for k in sorted(supported))}")
+    return kind
+
+
+def check_figure_path(path) -> Path:
+    """``path`` if a figure can be written there (:func:`figure_format`,
+    :func:`ocp.files.checked_output`), checked before the work that draws it."""
+    figure_format(path)
+    return checked_output(path)
+
+
 def save(fig: Figure, path) -> None:
-    """Save ``fig`` to ``path`` (format from the extension)."""
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    """Save ``fig`` to ``path`` whole or not at all (:func:`ocp.files.replacing`), in the
+    format of its extension (:func:`figure_format`)."""
+    kind = figure_format(path)
+    with replacing(path) as tmp:
+        fig.savefig(tmp, format=kind, dpi=120, bbox_inches="tight")
 
 
 def _series(result, key: str) -> np.ndarray:

@@ -9,10 +9,11 @@ import time
 from ocp.export.c99 import export_c
 from ocp.factory import (CONTROLLERS, DAMPERS, make_controller, make_road, make_vehicle,
                          parse_overrides)
+from ocp.files import checked_output
 from ocp.optimize.mr_bound import bound_for, bound_refusal
 from ocp.optimize.identify import identify_csv
-from ocp.plots import (plot_comparison, plot_hysteresis, plot_pareto, plot_reproduction,
-                       plot_result)
+from ocp.plots import (check_figure_path, plot_comparison, plot_hysteresis, plot_pareto,
+                       plot_reproduction, plot_result)
 from ocp.sim.damper import hysteresis_loop
 from ocp.sim.simulate import simulate
 from ocp.studies.backends import open_backend
@@ -23,9 +24,9 @@ from ocp.studies.reproduce import reproduce
 from ocp.studies.sweep import run_sweep
 from ocp.studies.sweep_plan import Sweep, parse_grid
 from ocp.studies.sweep_store import check_table_path
-from ocp.cli.parser import DEFAULT_COMPARE_PLOT, DEFAULT_VOLTAGES, ISO_OPTIONS
+from ocp.cli.parser import DEFAULT_VOLTAGES, ISO_OPTIONS
 
-__all__ = ["Step", "COMMANDS"]
+__all__ = ["Step", "COMMANDS", "check_outputs"]
 
 
 class Step:
@@ -33,6 +34,17 @@ class Step:
 
     def __init__(self, now: str):
         self.now = now
+
+
+def check_outputs(args) -> None:
+    """Refuse, before the work, a file the command could not write: its figure (a format
+    Matplotlib has, a folder that takes a file) and simulate's table (:mod:`ocp.files`;
+    the export and the sweep check their own, :func:`~ocp.export.c99.export_c`,
+    :func:`~ocp.studies.sweep_store.check_table_path`)."""
+    if getattr(args, "plot", None):
+        check_figure_path(args.plot)
+    if args.command == "simulate" and args.out:
+        checked_output(args.out)
 
 
 def _refuse_ignored(args) -> None:
@@ -119,8 +131,7 @@ def _compare(args, step: Step) -> None:
     bound = (None if args.no_bound or no_bound
              else _bound_of(vehicle, actuators, road, options, progress=not args.json))
     step.now = "writing the results"
-    plot_path = args.plot or DEFAULT_COMPARE_PLOT
-    plot_comparison(results + ([bound.result] if bound else []), plot_path)
+    plot_comparison(results + ([bound.result] if bound else []), args.plot)
     if args.json:
         runs = results + ([bound.result] if bound else [])
         print(json.dumps({r.info["controller"]: r.to_dict() for r in runs}, indent=2))
@@ -134,7 +145,7 @@ def _compare(args, step: Step) -> None:
         print(f"(not run: {name}: {reason})")
     if no_bound and not args.no_bound:
         print(f"\n(no clairvoyant bound: {no_bound})")
-    print(f"\nfigure written to {plot_path}")
+    print(f"\nfigure written to {args.plot}")
 
 
 def _bound(args, step: Step) -> None:

@@ -23,6 +23,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"semiactive: error: {message}\n")
 
 
+def _path(text: str) -> str:
+    """A file or folder argument: an empty one is refused (it would name the working
+    directory, or nothing, and the command would exit 0 having written nothing)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path")
+    return text
+
+
 def _debug_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--debug", action="store_true",
                    help="on an internal error, print the full traceback")
@@ -59,10 +67,11 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=["auto", "c", "vm"],
                    help="compiled C or the CasADi virtual machine (default auto: C if a "
                         "compiler works)")
-    p.add_argument("--cache-dir", help="compiled-code cache (default $SEMIACTIVE_CACHE or the "
-                                       "user cache directory)")
+    p.add_argument("--cache-dir", type=_path,
+                   help="compiled-code cache (default $SEMIACTIVE_CACHE or the user cache "
+                        "directory)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE", help="write a figure (png, pdf, svg)")
+    p.add_argument("--plot", type=_path, metavar="FILE", help="write a figure (png, pdf, svg)")
     _debug_arg(p)
 
 
@@ -75,14 +84,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--horizon", type=int,
                      help="MPC horizon [samples] (default 500, in 25 blocks)")
     sim.add_argument("--preview", action="store_true", help="MPC with road preview")
-    sim.add_argument("--out", metavar="FILE.csv", help="save the time series as CSV")
+    sim.add_argument("--out", type=_path, metavar="FILE.csv", help="save the time series as CSV")
     cmp_ = sub.add_parser("compare", help="all controllers on one road: table and figure")
     _scenario_args(cmp_)
     cmp_.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS),
                       help="default: every controller that runs on the vehicle")
     cmp_.add_argument("--no-bound", action="store_true",
                       help="skip the clairvoyant bound (an IPOPT solve of the whole road)")
-    cmp_.set_defaults(plot=None)
+    cmp_.set_defaults(plot=DEFAULT_COMPARE_PLOT)  # the comparison always draws its figure
     bnd = sub.add_parser("bound", help="the clairvoyant optimal bound on one road (IPOPT)")
     _scenario_args(bnd)
     bnd.set_defaults(dt=2e-3)
@@ -94,15 +103,16 @@ def build_parser() -> argparse.ArgumentParser:
                      help="command voltages [V] (spencer: 0-2.25, default 0 0.75 1.5 2.25; "
                           "bingham and bouc-wen have no voltage input)")
     dmp.add_argument("--json", action="store_true", help="print one JSON object")
-    dmp.add_argument("--plot", metavar="FILE", help="force-displacement and force-velocity")
+    dmp.add_argument("--plot", type=_path, metavar="FILE",
+                     help="force-displacement and force-velocity")
     dmp.add_argument("--integrator", choices=list(IMPLICIT_METHODS),
                      help="implicit step (default per model: rodas4 for spencer, radau for "
                           "bouc-wen)")
-    dmp.add_argument("--cache-dir", help="compiled-code cache")
+    dmp.add_argument("--cache-dir", type=_path, help="compiled-code cache")
     _debug_arg(dmp)
     idf = sub.add_parser("identify", help="fit Bouc-Wen / Spencer parameters to a CSV record")
     idf.add_argument("--model", default="bouc-wen", choices=list(IDENTIFIABLE))
-    idf.add_argument("data", metavar="DATA.csv",
+    idf.add_argument("data", type=_path, metavar="DATA.csv",
                      help="header t,x,v,force[,voltage] in SI (s, m, m/s, N, V)")
     idf.add_argument("--fixed", nargs="+", metavar="NAME",
                      help="parameters held at their initial values (replaces the default: "
@@ -121,8 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
     rep.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
     rep.add_argument("--json", action="store_true", help="print one JSON object")
-    rep.add_argument("--plot", metavar="FILE", help="write the response figure (Figs. 6.16-6.23)")
-    rep.add_argument("--cache-dir", help="compiled-code cache")
+    rep.add_argument("--plot", type=_path, metavar="FILE",
+                     help="write the response figure (Figs. 6.16-6.23)")
+    rep.add_argument("--cache-dir", type=_path, help="compiled-code cache")
     _debug_arg(rep)
     gen = sub.add_parser("codegen", help="the controller and the plant as C99 for an ECU or a "
                                          "HIL rig")
@@ -130,8 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--controller", default="skyhook-continuous",
                      choices=compiled_laws(),
                      help="a compiled law (default skyhook-continuous)")
-    gen.add_argument("--out", metavar="DIR", required=True,
-                     help="folder to write into (created; nothing is written elsewhere)")
+    gen.add_argument("--out", type=_path, metavar="DIR", required=True,
+                     help="a new or empty folder (created), or one of an earlier export, "
+                          "whose files are replaced; nothing else is touched")
     gen.add_argument("--prefix", default="sa", help="prefix of the C identifiers and files")
     gen.add_argument("--json", action="store_true", help="print one JSON object")
     _debug_arg(gen)
@@ -159,7 +171,7 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
                         "repeatable")
     p.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
     p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
-    p.add_argument("--out", metavar="FILE",
+    p.add_argument("--out", type=_path, metavar="FILE",
                    help="the table (.parquet or .csv); finished tasks are kept in FILE.parts/ "
                         "and the same command resumes an interrupted sweep")
     p.add_argument("--backend", default="local", choices=list(BACKENDS),
@@ -171,11 +183,11 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
                         "(default: every CPU)")
     p.add_argument("--task-runs", type=int, default=DEFAULT_CHUNK,
                    help=f"most runs per task (default {DEFAULT_CHUNK})")
-    p.add_argument("--plot", metavar="FILE", help="the Pareto front (png, pdf, svg)")
+    p.add_argument("--plot", type=_path, metavar="FILE", help="the Pareto front (png, pdf, svg)")
     p.add_argument("--bound", action="store_true",
                    help="add the clairvoyant bound per vehicle and road condition (IPOPT, "
                         "~10-20 s a road of 10 s)")
     p.add_argument("--bound-seeds", type=int, help="seeds the bound averages (default 1)")
-    p.add_argument("--cache-dir", help="compiled-code cache")
+    p.add_argument("--cache-dir", type=_path, help="compiled-code cache")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _debug_arg(p)

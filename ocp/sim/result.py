@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.vehicles.base import output_unit
+from ocp.files import replacing
 from ocp.sim.metrics import compute_metrics
 
 __all__ = ["SimulationResult"]
@@ -106,9 +107,10 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path) -> None:
-        """Write every time series to ``path`` as CSV with a header row."""
+        """Write every time series to ``path`` as CSV with a header row, whole or not at
+        all (:func:`ocp.files.replacing`: a failure raises and leaves the old file)."""
         cols = self.columns()
-        with open(path, "w", newline="") as fh:
+        with replacing(path) as tmp, open(tmp, "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(list(cols))
             writer.writerows(np.column_stack(list(cols.values())).tolist())

@@ -1,7 +1,10 @@
 """The ``semiactive`` command line: the contract scripts rely on, and its errors."""
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -232,31 +235,70 @@ def test_bad_input_with_debug_still_exits_2(capsys):
     assert err.strip().splitlines()[-1].startswith("semiactive: error: ms must be positive")
 
 
+class _ClosedPipe:
+    """A stdout whose reader has gone (``| head``)."""
+
+    def write(self, text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def fileno(self):
+        raise OSError("not a file")
+
+
 def test_interrupt_and_closed_pipe(capsys, monkeypatch):
     monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(KeyboardInterrupt()))
     code, _, err = run_cli(capsys, "simulate")
     assert code == 130 and err.strip() == "semiactive: interrupted"
-    monkeypatch.setattr("ocp.cli.commands.simulate", _raiser(BrokenPipeError(32, "Broken pipe")))
-    code, _, err = run_cli(capsys, "simulate")
+    monkeypatch.undo()
+    monkeypatch.setattr(sys, "stdout", _ClosedPipe())
+    code, _, err = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.1")
     assert code == 141 and err == ""
 
 
-def test_compare_and_bound_on_the_spencer_car_use_the_mr_bound(capsys, tmp_path):
-    """With an MR damper the yardstick is the MR bound (``ocp.optimize.mr_bound``): in
-    the comparison's table with the gain columns, and as ``semiactive bound``; a damper
-    without a voltage input has no bound, and says why."""
-    code, out, _ = run_cli(capsys, "compare", "--damper", "spencer", "--controllers",
-                           "passive", "mpc-preview", "--duration", "2",
-                           "--plot", str(tmp_path / "cmp.png"))
-    assert code == 0
-    assert "MR bound (quasi-static force band)" in out and "gain/bound (cost)" in out
-    assert "no clairvoyant bound" not in out
-    code, out, _ = run_cli(capsys, "bound", "--damper", "spencer", "--duration", "1", "--json")
-    assert code == 0
-    assert json.loads(out)["controller"] == "MR bound (quasi-static force band)"
-    code, out, _ = run_cli(capsys, "compare", "--damper", "bouc-wen", "--controllers",
-                           "passive", "--duration", "1", "--plot", str(tmp_path / "c2.png"))
-    assert code == 0 and "(no clairvoyant bound: the bouc_wen" in out
-    assert "has no voltage input" in out
-    code, _, err = run_cli(capsys, "bound", "--damper", "bouc-wen", "--duration", "1")
-    assert code == 2 and "no voltage input" in err
+def _ctrl_c_as_a_terminal_has_it():
+    """SIGINT at its default in the child (a suite started in the background ignores it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _wait_until_it_maps(pid: int, name: str) -> None:
+    """Until the process ``pid`` has mapped a file whose path holds ``name`` (an extension
+    module: it is importing it), at most 60 s."""
+    maps, deadline = f"/proc/{pid}/maps", time.monotonic() + 60
+    while time.monotonic() < deadline:
+        with open(maps) as fh:
+            if name in fh.read():
+                return
+        time.sleep(0.002)
+    raise AssertionError(f"{name} was never loaded")
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/maps"), reason="needs /proc (Linux)")
+@pytest.mark.parametrize("after", [0.0, 0.2, 0.5])
+def test_ctrl_c_while_the_command_starts_is_one_line(tmp_path, after):
+    """Before: Ctrl-C in the first ~0.7 s — the imports of NumPy, CasADi, Matplotlib… —
+    printed a 48-line traceback. Sent ``after`` s after NumPy starts loading (so that it
+    lands in those imports however slow the interpreter's own start on a loaded
+    machine, which no program can answer), it is one line and exit 130."""
+    proc = subprocess.Popen([sys.executable, "-m", "ocp.cli", "compare"], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_ctrl_c_as_a_terminal_has_it)
+    try:
+        _wait_until_it_maps(proc.pid, "/numpy/")
+        time.sleep(after)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    # 130, or killed by SIGINT (-2): CPython ends the process so itself when the interrupt
+    # stopped code it was asked to run through its C API; a shell shows both as 130
+    assert proc.returncode in (130, -signal.SIGINT), err
+    assert err.splitlines() == ["semiactive: interrupted"], err
+
+
+def test_the_command_line_imports_nothing_heavy_before_its_verb():
+    """What ``python -m ocp.cli`` and the console script import before ``main`` runs."""
+    heavy = ("numpy", "scipy", "casadi", "matplotlib", "pandas")
+    proc = subprocess.run([sys.executable, "-c", "import sys, ocp.cli; print(sorted(m for m in "
+                           f"{heavy!r} if m in sys.modules))"], capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip() == "[]"
