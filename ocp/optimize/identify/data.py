@@ -160,11 +160,15 @@ def load_csv(path, progress: bool = False) -> dict:
     Raises
     ------
     ValueError
-        Empty file, not UTF-8 text (a binary file), a required column missing or
+        A device or a pipe (``/dev/zero`` would never end), an empty file, not UTF-8
+        text (a binary file), a required column missing or
         repeated, a row of the wrong length, a non-numeric or non-finite cell (its line
         and column named), fewer than :data:`MIN_SAMPLES` data rows; the file named.
     """
     path = Path(path)
+    if path.exists() and not path.is_file() and not path.is_dir():  # a folder: open says so
+        raise ValueError(f"{path} is not a regular file (a device or a pipe); a record is "
+                         f"read from a file")
     with open(path, "rb") as raw, tqdm(total=path.stat().st_size, unit="B", unit_scale=True,
                                        desc=f"reading {path.name}", leave=False,
                                        disable=None if progress else True) as bar:

@@ -405,3 +405,12 @@ def test_a_binary_or_nul_csv_is_refused_naming_the_file(tmp_path):
     nul.write_bytes(b"t,x,v,force\n" + b"0,0,0,0\n" * 30 + b"1,2,\x003,4\n")
     with pytest.raises(ValueError, match=rf"{nul}, data row 31 \(line 32\), column 'v'"):
         load_csv(nul)
+
+
+def test_a_device_or_a_pipe_is_refused_not_read_for_ever(tmp_path):
+    import os
+    fifo = tmp_path / "record.csv"
+    os.mkfifo(fifo)
+    for path in ("/dev/zero", fifo):
+        with pytest.raises(ValueError, match="is not a regular file"):
+            load_csv(path)
