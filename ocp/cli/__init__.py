@@ -33,6 +33,9 @@ Exit status and what goes to stderr:
   it ran for a library through its C API: a shell shows that as 130 too);
   **141** — stdout closed early (``| head``), silently.
 
+A warning (a damaged cache entry rebuilt, the CasADi VM run for want of a compiler, a
+sweep's part rebuilt) is one line ``semiactive: warning: …`` on stderr.
+
 The module imports nothing heavy: :func:`main` imports the commands (NumPy, CasADi,
 Matplotlib…) inside its handling of Ctrl-C. The report a command prints is held until
 the command has finished, then written to stdout in one piece.
@@ -46,6 +49,7 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
 from pathlib import Path
 
 __all__ = ["main"]
@@ -167,7 +171,14 @@ def _interrupt_kept():
         raise KeyboardInterrupt
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """``warnings.showwarning`` of the command: one line ``semiactive: warning: …`` (not
+    Python's two, file:line and the source line that raised it)."""
+    print(f"semiactive: warning: {_one_line(message)}", file=file or sys.stderr)
+
+
 def _run(argv) -> int:
+    warnings.showwarning = _warning_line
     with _interrupt_kept():  # the imports: seconds, and NumPy's may turn Ctrl-C into an error
         from ocp.cli.commands import COMMANDS, Step, check_outputs
         from ocp.cli.parser import build_parser

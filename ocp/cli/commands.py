@@ -199,13 +199,14 @@ def _damper(args, step: Step) -> None:
 
 def _identify(args, step: Step) -> None:
     initial = {}
-    for name, value in parse_overrides(args.initial).items():
+    for name, value in parse_overrides(args.initial, option="--initial").items():
         try:
             initial[name] = float(value)
         except ValueError:
             raise ValueError(f"--initial {name}={value}: not a number") from None
     result = identify_csv(args.model, args.data, initial=initial or None, fixed=args.fixed,
-                          hessian=args.hessian, substeps=args.substeps)
+                          hessian=args.hessian, substeps=args.substeps,
+                          progress=not args.json)
     if args.json:
         print(json.dumps(result.as_dict(), indent=2, default=float))
         return

@@ -222,7 +222,9 @@ def test_cli_run_after_the_cached_library_was_cut_short(tmp_path, keep):
     library.write_bytes(data[:len(data) // 2 if keep == "half" else keep])
     after = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path)
     assert after.returncode == 0, after.stderr
-    assert "RuntimeWarning" in after.stderr and str(library) in after.stderr
+    # one line (was two: Python's file:line header and engine.py's source line)
+    (line,) = after.stderr.splitlines()
+    assert line.startswith("semiactive: warning: the cached library") and str(library) in line
     assert json.loads(after.stdout)["rms_body_acc"] == json.loads(before.stdout)["rms_body_acc"]
     assert library.read_bytes() == data  # rebuilt: the same bytes
 
