@@ -1,9 +1,13 @@
 """Set up each worker process of the sweep's local Dask cluster (a Dask preload module)."""
-import signal
+import threading
 
 
 def dask_setup(worker) -> None:
-    """Ignore SIGINT in the worker: a terminal's Ctrl-C reaches the whole process group,
-    and it is the client that stops the sweep (its tasks cancelled, the cluster closed);
-    a worker interrupted on its own would only die mid-task with a traceback."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """Give tqdm a thread lock in the worker. Its default is also a multiprocessing lock:
+    in a spawned worker a named semaphore, which the resource tracker watches; a worker
+    killed (lost, or stopped mid-task as an interrupted sweep closes its cluster) leaves
+    it, and the tracker prints "There appear to be N leaked semaphore objects" when the
+    sweep ends. A worker's bars are never shown, and its tasks share no terminal."""
+    from tqdm import tqdm
+
+    tqdm.set_lock(threading.RLock())

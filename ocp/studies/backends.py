@@ -10,6 +10,10 @@ Both backends are context managers with the same small interface:
   of ``workers`` single-threaded worker processes by default (logs silenced, its scratch
   space in a temporary folder removed on close, glibc's malloc left to its defaults), or
   the scheduler at an address, or a given ``Client``. Each task runs on one thread.
+  A terminal's Ctrl-C, which reaches the whole process group, is the client's alone: the
+  local cluster starts and closes with SIGINT held (:func:`_interrupt_held`), so its
+  worker processes are born with it blocked and the client raises it once the cluster is
+  whole (the client then cancels the tasks and closes the cluster).
   ``setup = (prepare, key)`` runs ``prepare(key(item))`` once per distinct key as a task
   of its own, and the items of that key wait for it: the sweep compiles each
   configuration's loop once (into the disk cache the workers of a machine share) before
@@ -23,8 +27,11 @@ import contextlib
 import logging
 import os
 import shutil
+import signal
 import tempfile
+import threading
 import warnings
+from multiprocessing import resource_tracker
 
 from ocp.codegen.kernel import available_cpus
 
@@ -34,7 +41,7 @@ BACKENDS = ("local", "dask")
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT = 10.0
 _TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
-#: what each local worker process runs first (it leaves Ctrl-C to the client)
+#: what each local worker process runs first (:mod:`ocp.studies._dask_worker`)
 _WORKER_SETUP = "ocp.studies._dask_worker"
 
 
@@ -63,6 +70,34 @@ class LocalBackend:
 
     def __exit__(self, *exc):
         self.close()
+
+
+@contextlib.contextmanager
+def _interrupt_held():
+    """Hold Ctrl-C (SIGINT) in the block and raise it after, in the main thread.
+
+    A terminal's Ctrl-C reaches the whole process group. Interrupted while it starts, a
+    local cluster's worker processes die importing the sweep's modules, each with a
+    traceback, and the client's half-built ``LocalCluster`` is left to Dask's exit hook,
+    which fails on it with another. With SIGINT blocked in this thread, the threads Dask
+    starts here inherit the mask, and the worker processes they spawn keep it for life
+    (the client stops the sweep) — if multiprocessing's resource tracker runs already:
+    starting it unblocks SIGINT in the thread that does. A Ctrl-C that arrives meanwhile
+    is kept and raised once the block is done.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pressed = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pressed.append(signum))
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending Ctrl-C lands in pressed
+        signal.signal(signal.SIGINT, previous)
+    if pressed:
+        signal.raise_signal(signal.SIGINT)  # as if it came now: KeyboardInterrupt by default
 
 
 def _after(fn, item, _ready):
@@ -127,13 +162,14 @@ class DaskBackend:
                 # scheduler's HTTP routes on a free local port (8787 may be taken); logs
                 # silenced (a task's failure reaches the client as its exception; an
                 # interrupted sweep's shutdown makes workers log transfers cut short)
-                with dask.config.set({_TRIM: None}):
+                resource_tracker.ensure_running()  # here, not in Dask's thread: _interrupt_held
+                with _interrupt_held(), dask.config.set({_TRIM: None}):
                     self.cluster = LocalCluster(
                         n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                         local_directory=self._scratch, dashboard_address=":0",
                         scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL,
                         preload=[_WORKER_SETUP])
-                self.client = Client(self.cluster)
+                    self.client = Client(self.cluster)
             except BaseException:
                 self.close()
                 raise
@@ -174,11 +210,11 @@ class DaskBackend:
             quiet.setLevel(logging.CRITICAL + 1)
 
     def close(self) -> None:
-        """Close the client and the local cluster this backend started; remove its
-        scratch folder."""
+        """Close the client and the local cluster this backend started (a Ctrl-C meanwhile
+        is raised once they are closed); remove its scratch folder."""
         self._hush()  # the cluster's closing chatter (the silence of its logs ends)
         try:
-            with warnings.catch_warnings():
+            with _interrupt_held(), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 if self._own and getattr(self, "client", None) is not None:
                     self.client.close()

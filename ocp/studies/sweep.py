@@ -1,7 +1,7 @@
 """Run a sweep (:class:`~ocp.studies.sweep_plan.Sweep`) on a backend into one tidy table.
 
 :func:`run_sweep` cuts the sweep into tasks (a configuration × at most ``task_runs`` of its
-roads), skips those already kept from an interrupted run of the same sweep
+roads), skips those kept, and verified, from an interrupted run of the same sweep
 (:class:`~ocp.studies.sweep_store.PartStore`), runs the rest on the local backend or on
 Dask (:mod:`ocp.studies.backends`), keeps each task's frame as soon as it arrives, and
 returns the table: one row per run, sorted by the scenario columns. The same sweep gives
@@ -43,8 +43,10 @@ def run_sweep(sweep: Sweep, *, backend="local", out=None, workers: int | None = 
         is (and left open).
     out : path, optional
         The table's file (``.parquet`` or ``.csv``). Finished tasks are kept in
-        ``<out>.parts/`` as they arrive; the same sweep run again skips them; at the end
-        they are combined into ``out`` and removed. Without ``out`` nothing is written.
+        ``<out>.parts/`` as they arrive; the same sweep run again skips those that
+        verify (a damaged part is run again, with a
+        :class:`~ocp.studies.sweep_store.DamagedPartWarning` naming it); at the end they
+        are combined into ``out`` and removed. Without ``out`` nothing is written.
     workers : int, optional
         Threads of the local backend, or worker processes of the local Dask cluster.
     scheduler : str, optional
@@ -68,33 +70,33 @@ def run_sweep(sweep: Sweep, *, backend="local", out=None, workers: int | None = 
     ------
     ValueError
         Bad input: an unknown backend, a file that cannot be written, parts of another
-        sweep in ``<out>.parts/``, everything the runs refuse.
+        sweep in ``<out>.parts/``, another sweep writing there, everything the runs
+        refuse.
     """
     tasks = sweep.tasks()
-    frames: dict = {}
     store = PartStore(out, sweep.to_dict()) if out is not None else None
-    if store is not None:
-        frames = {i: store.read(i) for i in sorted(store.open()) if i < len(tasks)}
-    pending = [t for t in tasks if t.index not in frames]
-    bar = tqdm(total=sweep.runs, initial=sum(len(f) for f in frames.values()), unit="run",
-               desc="sweep", leave=False, disable=None if progress else True)
-    try:
-        if pending:
-            with open_backend(backend, workers=workers, scheduler=scheduler) as runner:
-                fn = partial(run_task, sweep, threads=runner.threads, cache_dir=cache_dir)
-                warm = partial(warm_configuration, sweep, cache_dir=cache_dir)
-                finished = runner.imap(fn, pending, setup=(warm, _configuration_of))
-                with contextlib.closing(finished):
-                    for task, frame in finished:
-                        if store is not None:
-                            store.write(task.index, frame)
-                        frames[task.index] = frame
-                        bar.update(len(frame))
-                        if on_task is not None:
-                            on_task(task, frame)
-    finally:
-        bar.close()
-    table = combine(sweep, (frames[i] for i in sorted(frames)))
-    if store is not None:
-        store.finish(table)
+    with store if store is not None else contextlib.nullcontext():
+        frames = store.open(tasks) if store is not None else {}
+        pending = [t for t in tasks if t.index not in frames]
+        bar = tqdm(total=sweep.runs, initial=sum(len(f) for f in frames.values()), unit="run",
+                   desc="sweep", leave=False, disable=None if progress else True)
+        try:
+            if pending:
+                with open_backend(backend, workers=workers, scheduler=scheduler) as runner:
+                    fn = partial(run_task, sweep, threads=runner.threads, cache_dir=cache_dir)
+                    warm = partial(warm_configuration, sweep, cache_dir=cache_dir)
+                    finished = runner.imap(fn, pending, setup=(warm, _configuration_of))
+                    with contextlib.closing(finished):
+                        for task, frame in finished:
+                            if store is not None:
+                                store.write(task, frame)
+                            frames[task.index] = frame
+                            bar.update(len(frame))
+                            if on_task is not None:
+                                on_task(task, frame)
+        finally:
+            bar.close()
+        table = combine(sweep, (frames[i] for i in sorted(frames)))
+        if store is not None:
+            store.finish(table)
     return table

@@ -33,6 +33,7 @@ from ocp.factory import CONTROLLERS, VEHICLES, compiled_laws, make_controller, m
 from ocp.sim.batch import DEFAULT_CHUNK, simulate_batch
 from ocp.sim.checks import (check_command_input, check_road_resolution, checked_step_size,
                             choose_integration, time_grid)
+from ocp.studies.sweep_size import check_sweep_size
 
 __all__ = ["Sweep", "Configuration", "SweepTask", "run_task", "warm_configuration",
            "combine", "scenario_columns", "expand_classes", "parse_grid", "ACTUATOR_FIELDS",
@@ -146,19 +147,18 @@ class Sweep:
         put("road_classes", tuple(ISO8608Road(c).road_class for item in _seq(self.road_classes)
                                   for c in expand_classes(item)))
         put("speeds", tuple(check_positive("speed", v) for v in _seq(self.speeds)))
-        seeds = self.seeds
-        seeds = (tuple(range(check_positive_int("seeds", seeds)))
-                 if np.ndim(seeds) == 0 else tuple(ISO8608Road(seed=s).seed for s in seeds))
-        put("seeds", seeds)
-        for name, values in (("road classes", self.road_classes), ("speeds", self.speeds),
-                             ("seeds", self.seeds)):
-            if not values or len(set(values)) != len(values):
-                raise ValueError(f"give one or more distinct {name}, got {list(values)}")
         time_grid(self.duration, self.dt)
         put("duration", float(self.duration))
         put("dt", float(self.dt))
         put("task_runs", check_positive_int("task_runs", self.task_runs))
         put("grid", self._checked_grid())
+        seeds = (range(check_positive_int("seeds", self.seeds)) if np.ndim(self.seeds) == 0
+                 else tuple(ISO8608Road(seed=s).seed for s in self.seeds))
+        put("seeds", tuple(check_sweep_size(self, seeds)))  # sized before a range is a tuple
+        for name, values in (("road classes", self.road_classes), ("speeds", self.speeds),
+                             ("seeds", self.seeds)):
+            if not values or len(set(values)) != len(values):
+                raise ValueError(f"give one or more distinct {name}, got {list(values)}")
         for config in self.configurations():  # every combination is a valid input
             self._check(config)
 
@@ -384,7 +384,7 @@ def combine(sweep: Sweep, frames) -> pd.DataFrame:
     metric_columns = [c for c in table.columns if c not in types]
     table = table.astype({**types, **{c: "float64" for c in metric_columns}})
     by = sweep.scenario_columns()
-    if table.duplicated(by).any():
-        raise RuntimeError("the tasks' frames hold a run twice")
+    if len(table) != sweep.runs or table.duplicated(by).any():
+        raise RuntimeError(f"the tasks' frames hold {len(table):,} rows for {sweep.runs:,} runs")
     table = table.sort_values(by, kind="mergesort", na_position="last")
     return table.reset_index(drop=True)

@@ -97,7 +97,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, reference, suffix
     done = []
     with pytest.raises(KeyboardInterrupt):
         run_sweep(small(), out=out, on_task=interrupt_after(3, done))
-    parts = sorted(p.name for p in (tmp_path / f"results{suffix}.parts").glob("task-*"))
+    parts = sorted(p.name for p in (tmp_path / f"results{suffix}.parts").glob("task-*.parquet"))
     assert parts == [f"task-{i:05d}.parquet" for i in sorted(done)] and not out.exists()
     again = []
     table = run_sweep(small(), out=out, on_task=lambda task, frame: again.append(task.index))

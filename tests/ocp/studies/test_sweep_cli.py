@@ -1,11 +1,13 @@
-"""`semiactive sweep`: the table, the front, the figure, its refusals (exit 2), and a
-sweep interrupted by SIGINT and resumed by the same command."""
+"""`semiactive sweep`: the table, the front, the figure, its refusals (exit 2), a sweep
+interrupted by SIGINT (also while its Dask cluster starts) and resumed by the same
+command, and a damaged part named in one line as the command runs its task again."""
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -13,7 +15,9 @@ import pytest
 from ocp.studies.sweep import run_sweep
 from ocp.studies.sweep_store import read_table
 from tests.ocp.cli_run import run_cli
-from tests.ocp.studies.test_sweep import small
+from tests.ocp.studies.test_sweep import interrupt_after, small
+
+ROOT = Path(__file__).parents[3]
 
 #: the command line of ``tests.ocp.studies.test_sweep.SMALL``
 SMALL_ARGS = ["sweep", "--controllers", "skyhook-continuous", "passive",
@@ -72,10 +76,12 @@ def test_sweep_on_the_spencer_car_has_the_mr_bound(capsys):
     (["--grid", "c_sky"], "--grid expects FIELD=V1,V2"),
     (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler applies to --backend dask"),
     (["--out", "r.txt"], "use a name ending in .parquet"),
-    (["--out", "/no/such/folder/r.csv"], "is not a folder"),
+    (["--out", "/no/such/folder/r.csv"], "/no/such/folder"),
     (["--bound", "--damper", "bouc-wen", "--controllers", "passive"], "no voltage input"),
     (["--bound-seeds", "2"], "--bound-seeds applies with --bound"),
     (["--road-classes", "C..A"], "FIRST..LAST"),
+    (["--seeds", "100000000000"], "a sweep of 100,000,000,000 runs (1 configurations x "
+                                  "100,000,000,000 roads) needs about"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, message):
     code, _, err = run_cli(capsys, "sweep", "--controllers", "skyhook-continuous",
@@ -92,6 +98,26 @@ def test_parts_of_another_sweep_exit_2(capsys, tmp_path):
     assert code == 2 and "holds the parts of another sweep" in err
 
 
+def test_a_damaged_part_is_one_warning_line_and_the_table_is_whole(tmp_path):
+    """A kept part with flipped bytes: the resumed command runs its task again and says
+    so in one line on stderr naming the part."""
+    out = tmp_path / "r.parquet"
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(small(), out=out, on_task=interrupt_after(2, done))
+    part = tmp_path / "r.parquet.parts" / f"task-{done[0]:05d}.parquet"
+    data = bytearray(part.read_bytes())
+    middle = len(data) // 2
+    data[middle:middle + 64] = bytes(b ^ 0xFF for b in data[middle:middle + 64])
+    part.write_bytes(bytes(data))
+    proc = subprocess.run([sys.executable, "-m", "ocp.cli", *SMALL_ARGS, "--out", str(out),
+                           "--json"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    (line,) = proc.stderr.splitlines()
+    assert str(part) in line and "running its task again" in line
+    assert read_table(out).equals(run_sweep(small()))
+
+
 def _ctrl_c_as_a_terminal_has_it():
     """SIGINT back to its default in the child: a shell that starts the suite in the
     background (``pytest &``, as CI may) leaves it ignored, and Python then installs no
@@ -103,7 +129,7 @@ def _ctrl_c_as_a_terminal_has_it():
 def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, backend):
     """A sweep of 180 tasks interrupted by SIGINT once its first parts are kept — sent to
     the whole process group as a terminal's Ctrl-C does (the Dask workers too) — exits 130
-    with two lines on stderr and the parts left; the same command again (on the other
+    with one line on stderr and the parts left; the same command again (on the other
     backend) completes the table."""
     pytest.importorskip("distributed")  # either way uses both backends
     args = [*SMALL_ARGS[:-4], "--seeds", "60", "--duration", "3", "--task-runs", "4"]
@@ -119,8 +145,8 @@ def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, back
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
-    assert err.splitlines() == [f"semiactive: the finished tasks are kept in {out}.parts; the "
-                                f"same command resumes the sweep", "semiactive: interrupted"]
+    assert err.splitlines() == [f"semiactive: interrupted (the finished tasks are kept in "
+                                f"{out}.parts; the same command resumes the sweep)"]
     assert not out.exists()
     kept = len(list(parts.glob("task-*.parquet")))
     assert 2 <= kept < 180
@@ -132,3 +158,27 @@ def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, back
     pd.testing.assert_frame_equal(read_table(out), expected, check_exact=True)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.parquet"]
 
+
+
+def test_ctrl_c_while_the_dask_cluster_starts_is_one_line():
+    """SIGINT to the process group as soon as the local cluster has a worker process,
+    while it imports the sweep's modules: the command waits for the cluster, closes it,
+    and says only that it was interrupted (the workers never see the signal)."""
+    psutil = pytest.importorskip("psutil")  # a dependency of Dask distributed
+    pytest.importorskip("distributed")
+    proc = subprocess.Popen([sys.executable, "-m", "ocp.cli", *SMALL_ARGS, "--backend", "dask",
+                             "--json"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True,
+                            preexec_fn=_ctrl_c_as_a_terminal_has_it)
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            if any("spawn_main" in " ".join(c.cmdline())
+                   for c in psutil.Process(proc.pid).children()):
+                break
+        except psutil.Error:  # a child gone meanwhile
+            pass
+        time.sleep(0.005)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and err.splitlines() == ["semiactive: interrupted"], err

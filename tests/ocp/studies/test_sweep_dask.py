@@ -1,9 +1,12 @@
 """Sweeps on Dask distributed: the local backend's table bit for bit, from a LocalCluster of
-worker processes, after a worker is killed mid-sweep, and across an interruption resumed on
-the other backend."""
+worker processes, after a worker is killed mid-sweep (and no leaked-semaphore warning at
+the end), and across an interruption resumed on the other backend."""
 import logging
 import os
 import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -81,3 +84,24 @@ def test_a_worker_killed_mid_sweep_changes_nothing(tmp_path):
         assert killed and killed[0][1] >= 1
         assert killed[0][0] not in backend.client.scheduler_info()["workers"]  # it died
     pd.testing.assert_frame_equal(table, undisturbed, check_exact=True)
+
+
+_KILL_THE_WORKER = """
+import os, signal
+from ocp.studies.backends import DaskBackend
+from ocp.studies.sweep import run_sweep
+from tests.ocp.studies.test_sweep import small
+with DaskBackend(workers=1) as backend:
+    run_sweep(small(seeds=1), backend=backend)
+    for pid in backend.client.run(os.getpid).values():
+        os.kill(pid, signal.SIGKILL)
+"""
+
+
+def test_a_killed_worker_leaves_no_leaked_semaphore_warning():
+    """A worker lost after running tasks: the process ends without multiprocessing's
+    resource tracker reporting semaphores left behind (tqdm's lock was one)."""
+    proc = subprocess.run([sys.executable, "-c", _KILL_THE_WORKER], cwd=Path(__file__).parents[3],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "leaked semaphore" not in proc.stderr, proc.stderr
