@@ -206,6 +206,7 @@ def main(argv=None) -> int:
     docstring: 2 bad input, 1 internal failure, 130 interrupted)."""
     try:
         return _run(argv)
-    except KeyboardInterrupt:
-        print("semiactive: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # what the command kept, if it says, on the same line
+        print(f"semiactive: interrupted ({exc})" if exc.args else "semiactive: interrupted",
+              file=sys.stderr)
         return 130

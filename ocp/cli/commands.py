@@ -3,7 +3,6 @@ naming what it is doing (the CLI names it if an internal failure interrupts it).
 from __future__ import annotations
 
 import json
-import sys
 import time
 
 from ocp.export.c99 import export_c
@@ -304,9 +303,9 @@ def _sweep(args, step: Step) -> None:
             table = run_sweep(sweep, backend=runner, out=args.out, progress=not args.json,
                               cache_dir=args.cache_dir)
         except KeyboardInterrupt:
-            if args.out:
-                print(f"semiactive: the finished tasks are kept in {args.out}.parts; the "
-                      f"same command resumes the sweep", file=sys.stderr)
+            if args.out:  # said on the one line of the interruption (ocp.cli.main)
+                raise KeyboardInterrupt(f"the finished tasks are kept in {args.out}.parts; "
+                                        f"the same command resumes the sweep") from None
             raise
         step.now = "solving the clairvoyant bounds"
         bound = (bound_points(sweep, seeds=args.bound_seeds or 1, backend=runner,
