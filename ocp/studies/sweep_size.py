@@ -39,7 +39,7 @@ def check_sweep_size(sweep, seeds):
     vehicle = sweep.build(configurations[0])[0]
     columns = (len(sweep.scenario_columns())
                + len(metric_accumulator(vehicle, sweep.dt).names) + 1)  # + the comfort column
-    check_memory(f"a sweep of {runs:,} runs ({len(configurations):,} configurations x {roads:,} "
-                 f"roads)", sweep_memory(runs, roads, columns),
+    check_memory(f"a sweep of {runs:,} runs ({len(configurations):,} configuration(s) x "
+                 f"{roads:,} roads)", sweep_memory(runs, roads, columns),
                  "use fewer seeds, speeds, road classes or grid values")
     return seeds

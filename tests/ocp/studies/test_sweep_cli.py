@@ -80,7 +80,7 @@ def test_sweep_on_the_spencer_car_has_the_mr_bound(capsys):
     (["--bound", "--damper", "bouc-wen", "--controllers", "passive"], "no voltage input"),
     (["--bound-seeds", "2"], "--bound-seeds applies with --bound"),
     (["--road-classes", "C..A"], "FIRST..LAST"),
-    (["--seeds", "100000000000"], "a sweep of 100,000,000,000 runs (1 configurations x "
+    (["--seeds", "100000000000"], "a sweep of 100,000,000,000 runs (1 configuration(s) x "
                                   "100,000,000,000 roads) needs about"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, message):
