@@ -122,6 +122,6 @@ def test_a_folder_for_the_table_is_refused_before_a_run(tmp_path):
 def test_a_sweep_too_large_for_memory_is_refused_before_its_seeds_exist():
     """10¹¹ seeds: a tuple of them alone would take 800 GB (a MemoryError)."""
     with pytest.raises(ValueError, match=re.escape(
-            "a sweep of 1,200,000,000,000 runs (3 configurations x 400,000,000,000 roads) "
+            "a sweep of 1,200,000,000,000 runs (3 configuration(s) x 400,000,000,000 roads) "
             "needs about ") + r"[\d.]+ [KMGTP]iB of memory, but only .* is available"):
         small(seeds=10 ** 11)
