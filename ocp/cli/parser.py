@@ -39,7 +39,7 @@ def _debug_arg(p: argparse.ArgumentParser) -> None:
 def _vehicle_args(p: argparse.ArgumentParser) -> None:
     """The vehicle, its suspension actuator and its integration."""
     p.add_argument("--vehicle", default="quarter-car", choices=list(VEHICLES))
-    p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default %(default)g)")
     p.add_argument("--damper", default="ideal", choices=list(CAR_DAMPERS),
                    help="suspension actuator: the ideal semi-active one or an MR damper model "
                         "scaled to the car (default ideal)")
@@ -129,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     _debug_arg(idf)
     rep = sub.add_parser("reproduce", help="the thesis' Tables 7.1-7.10, ours beside the thesis'")
     rep.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
-    rep.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    rep.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default %(default)g)")
     rep.add_argument("--json", action="store_true", help="print one JSON object")
     rep.add_argument("--plot", type=_path, metavar="FILE",
                      help="write the response figure (Figs. 6.16-6.23)")
@@ -170,7 +170,7 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
                         "controller setting (c_sky, c_gnd, alpha, c_hyb, f_cross...); "
                         "repeatable")
     p.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
-    p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    p.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default %(default)g)")
     p.add_argument("--out", type=_path, metavar="FILE",
                    help="the table (.parquet or .csv); finished tasks are kept in FILE.parts/ "
                         "and the same command resumes an interrupted sweep")
