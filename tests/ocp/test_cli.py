@@ -306,11 +306,12 @@ def test_the_command_line_imports_nothing_heavy_before_its_verb():
 
 @pytest.mark.parametrize("verb, dt", [("simulate", 1e-3), ("bound", 2e-3), ("sweep", 1e-3),
                                       ("reproduce", 1e-3), ("codegen", 1e-3)])
-def test_the_help_states_the_default_dt_each_verb_uses(verb, dt):
+def test_the_help_states_the_default_dt_each_verb_uses(capsys, verb, dt):
     """``bound --help`` said 0.001 where bound uses 0.002: the help reads the default the
     parser applies."""
     from ocp.cli.parser import build_parser
     parser = build_parser()
-    sub = parser._subparsers._group_actions[0].choices[verb]
-    assert sub.parse_args([] if verb != "codegen" else ["--out", "x"]).dt == dt
-    assert f"(default {dt:g})" in " ".join(sub.format_help().split())
+    assert parser.parse_args([verb] + (["--out", "x"] if verb == "codegen" else [])).dt == dt
+    with pytest.raises(SystemExit):
+        parser.parse_args([verb, "--help"])
+    assert f"(default {dt:g})" in " ".join(capsys.readouterr().out.split())
