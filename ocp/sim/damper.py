@@ -17,14 +17,14 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from models._validation import check_finite, check_positive
+from models._validation import check_finite, check_memory, check_positive
 from models.dampers.spencer import Spencer, command_voltage, filtered_voltage_for_force
 from ocp.codegen import build_cached, generated_source
 from ocp.integrators import get_integrator
 from ocp.integrators.implicit import IMPLICIT_METHODS
 
 __all__ = ["HysteresisLoop", "hysteresis_loop", "ForceTracking", "track_force",
-           "MAX_AMPLITUDE", "MAX_VELOCITY"]
+           "MAX_AMPLITUDE", "MAX_VELOCITY", "MIN_FREQUENCY"]
 
 #: largest stroke amplitude [m] and peak piston velocity 2π·f·A [m/s] of a loop: the
 #: damper models are fitted on strokes of ±15–25 mm below 0.5 m/s, and a car damper
@@ -32,6 +32,9 @@ __all__ = ["HysteresisLoop", "hysteresis_loop", "ForceTracking", "track_force",
 #: states leave the range where the models mean anything (Spencer's run non-finite at a
 #: 10 m stroke at 2.5 Hz)
 MAX_AMPLITUDE, MAX_VELOCITY = 0.5, 10.0
+#: lowest stroke frequency of a loop [Hz]: a test rig's quasi-static loops run at 0.01 Hz
+#: and up (1.5·10⁷ samples a cycle at the default step); below, a loop is a ramp
+MIN_FREQUENCY = 0.01
 
 
 @dataclass
@@ -109,7 +112,8 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
     ----------
     damper : models.dampers.Damper
     frequency : float
-        Stroke frequency [Hz] (default 2.5, Spencer's validation case).
+        Stroke frequency [Hz] (default 2.5, Spencer's validation case; at least
+        :data:`MIN_FREQUENCY`).
     amplitude : float
         Stroke amplitude [m] (default 0.015; at most :data:`MAX_AMPLITUDE`, and
         ``2π·frequency·amplitude`` at most :data:`MAX_VELOCITY` [m/s]).
@@ -126,6 +130,9 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
         The implicit step; default the damper's ``preferred_integrator``.
     """
     frequency = check_positive("frequency", frequency)
+    if frequency < MIN_FREQUENCY:
+        raise ValueError(f"a stroke frequency of {frequency:g} Hz is below the "
+                         f"{MIN_FREQUENCY:g} Hz of a test rig's quasi-static loops")
     amplitude = check_positive("amplitude", amplitude)
     if amplitude > MAX_AMPLITUDE or 2 * np.pi * frequency * amplitude > MAX_VELOCITY:
         raise ValueError(f"a {amplitude:g} m stroke at {frequency:g} Hz (peak velocity "
@@ -149,6 +156,9 @@ def hysteresis_loop(damper, *, frequency: float = 2.5, amplitude: float = 0.015,
         raise ValueError(f"dt = {dt:g} s gives {per_cycle} samples per cycle; use dt <= "
                          f"{1.0 / (20 * frequency):.3g} s")
     n = per_cycle * cycles
+    # t, x, v, F and the states twice (the compiled function's output and the record) [B]
+    check_memory(f"a hysteresis loop of {n:,} samples ({cycles} cycles at dt = {dt:g} s)",
+                 8.0 * n * (4 + 2 * damper.nz), "use fewer cycles or a longer dt")
     if damper.nz == 0:
         t = np.arange(n) * dt
         w = 2 * np.pi * frequency

@@ -99,3 +99,20 @@ def test_a_stroke_beyond_any_damper_is_refused_and_the_largest_accepted_runs(dam
     edge = hysteresis_loop(damper, amplitude=MAX_AMPLITUDE,
                            frequency=MAX_VELOCITY / (2 * np.pi * MAX_AMPLITUDE))
     assert np.all(np.isfinite(edge.force)) and edge.peak_force > 0
+
+
+def test_a_loop_too_slow_or_too_long_is_refused_before_it_is_computed(monkeypatch):
+    """``damper --frequency 1e-9`` asked for 1.5·10¹⁴ samples and never ended."""
+    import time
+    import models._validation as validation
+    from ocp.sim.damper import MIN_FREQUENCY
+    start = time.perf_counter()
+    for frequency in (1e-9, 0.5 * MIN_FREQUENCY):
+        with pytest.raises(ValueError, match="below the 0.01 Hz of a test rig"):
+            hysteresis_loop(Spencer(), frequency=frequency)
+    monkeypatch.setattr(validation, "available_memory", lambda: 100 * 2 ** 20)
+    # 0.05 Hz at 2e-5 s: 3 × 10⁶ samples of 10 values (Spencer: 3 states): 240 MB
+    with pytest.raises(ValueError, match=r"a hysteresis loop of 3,000,000 samples .* needs "
+                                         r"about .* only 100 MiB"):
+        hysteresis_loop(Spencer(), frequency=0.05, amplitude=0.01)
+    assert time.perf_counter() - start < 5.0
