@@ -9,7 +9,7 @@ import numpy as np
 
 from controllers.base import NumericController
 from controllers.passive import Passive
-from models._validation import check_memory, check_positive, format_bytes
+from models._validation import check_memory, check_positive, check_positive_int, format_bytes
 from ocp.codegen.kernel import VM_CHUNK
 from ocp.integrators import get_integrator
 from ocp.sim.assembly import has_continuous
@@ -78,9 +78,7 @@ def choose_integration(vehicle, actuators, integrator, substeps, dt):
         reason = scheme.supports(vehicle)
         if reason:
             raise ValueError(reason)
-    if (isinstance(substeps, bool) or not isinstance(substeps, (int, float, np.integer))
-            or not np.isfinite(substeps) or int(substeps) != substeps or substeps < 1):
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    substeps = check_positive_int("substeps", substeps)
     most = max(1, int(dt / MIN_SUBSTEP + 1e-9))
     if substeps > most:
         raise ValueError(f"substeps = {int(substeps)} makes steps of {dt / substeps:.3g} s; at "
@@ -88,7 +86,7 @@ def choose_integration(vehicle, actuators, integrator, substeps, dt):
                          f"smaller step is no more accurate (Rodas4's error is at round-off "
                          f"there) and every substep is compiled into the loop (10 000 take a "
                          f"minute and 1 GB to build)")
-    return scheme, int(substeps)
+    return scheme, substeps
 
 
 def run_memory(vehicle, n: int, *, controller_bytes: int = 0, mode: str = "horizon") -> int:

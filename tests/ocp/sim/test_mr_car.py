@@ -171,6 +171,9 @@ def test_bad_mr_configurations_are_rejected(spencer_car):
         car_damper("magic", SemiActiveActuator())
     with pytest.raises(ValueError, match="substeps must be a positive integer"):
         simulate(vehicle=car, actuators=acts, duration=0.1, substeps=float("nan"))
+    # an integer past float range's exact integers (was a TypeError from numpy's isfinite)
+    with pytest.raises(ValueError, match="substeps = 100000000000000000000 makes steps"):
+        simulate(vehicle=car, actuators=acts, duration=0.1, substeps=99999999999999999999)
     with pytest.raises(ValueError, match="force is discontinuous"):
         MRDamperActuator(Bingham())  # the exact sign
     from ocp.optimize.bound import clairvoyant_bound
