@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 
 from ocp.export.c99 import export_c
 from ocp.factory import (CONTROLLERS, DAMPERS, make_controller, make_road, make_vehicle,
@@ -35,12 +36,28 @@ class Step:
         self.now = now
 
 
+def _same_file(a, b) -> bool:
+    """Whether the paths ``a`` and ``b`` name one file (through a link, or a hard link)."""
+    a, b = Path(a).expanduser(), Path(b).expanduser()
+    if a.resolve() == b.resolve():
+        return True
+    try:
+        return a.samefile(b)
+    except OSError:  # one of them does not exist yet
+        return False
+
+
 def check_outputs(args) -> None:
-    """Refuse, before the work, a file the command could not write: its figure (a format
+    """Refuse, before the work, a file the command could not write: two of its outputs
+    that name one file (the last written would replace the first), its figure (a format
     Matplotlib has, a folder that takes a file) and simulate's table (:mod:`ocp.files`;
     the export and the sweep check their own, :func:`~ocp.export.c99.export_c`,
     :func:`~ocp.studies.sweep_store.check_table_path`)."""
-    if getattr(args, "plot", None):
+    out, plot = getattr(args, "out", None), getattr(args, "plot", None)
+    if out and plot and _same_file(out, plot):
+        raise ValueError(f"--out {out} and --plot {plot} name the same file: one would "
+                         f"replace the other; give each its own name")
+    if plot:
         check_figure_path(args.plot)
     if args.command == "simulate" and args.out:
         checked_output(args.out)
