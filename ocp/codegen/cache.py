@@ -29,6 +29,7 @@ compiled result equals the virtual machine's bit for bit.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import re
@@ -92,11 +93,27 @@ class Build:
 def cache_directory(cache_dir: str | os.PathLike | None = None) -> Path:
     """The cache directory: the argument, else ``$SEMIACTIVE_CACHE``, else the user cache."""
     chosen = cache_dir or os.environ.get(CACHE_ENV) or platformdirs.user_cache_dir("semiactive")
-    path = Path(chosen).expanduser().resolve()
+    try:
+        path = Path(chosen).expanduser().resolve()
+    except RuntimeError:  # "~user/..." of a user with no home
+        raise ValueError(f"cannot use the cache directory {chosen}: its home directory "
+                         f"cannot be determined") from None
     if path.exists() and not path.is_dir():  # mkdir would say "File exists"
         raise NotADirectoryError(20, "Not a directory", str(path))
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+@contextlib.contextmanager
+def _naming(root: Path):
+    """An ``OSError`` without a file name in the block (a full disk while the compiler or
+    CasADi writes) is raised again naming the cache directory ``root``."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is None:
+            raise type(exc)(exc.errno, exc.strerror, str(root)) from None
+        raise
 
 
 def find_compiler(compiler: str | None = None) -> str | None:
@@ -250,20 +267,20 @@ def compile_cached(name: str, key_material: bytes, write_source, load, *,
         warnings.warn(f"the cached library {library} {reason}; rebuilding it",
                       RuntimeWarning, stacklevel=3)
         library.unlink(missing_ok=True)
-    with _Status(f"compiling {name} to C (once: it is cached in {root})", progress):
-        with tempfile.TemporaryDirectory(dir=root, prefix="build-") as tmp:
-            source = write_source(Path(tmp))
-            partial = Path(tmp) / library.name
-            proc = subprocess.run([cc, *flags, str(source), "-o", str(partial), *libraries],
-                                  capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                return None, None, False, f"C compilation failed: {proc.stderr.strip()[:500]}"
-            digest = _checksum_path(partial)
-            digest.write_text(_digest(partial))
-            # checksum first: a reader never finds a new library without its checksum;
-            # each replace is atomic, so concurrent builders never see half a file
-            os.replace(digest, _checksum_path(library))
-            os.replace(partial, library)
+    with _Status(f"compiling {name} to C (once: it is cached in {root})", progress), \
+            _naming(root), tempfile.TemporaryDirectory(dir=root, prefix="build-") as tmp:
+        source = write_source(Path(tmp))
+        partial = Path(tmp) / library.name
+        proc = subprocess.run([cc, *flags, str(source), "-o", str(partial), *libraries],
+                              capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            return None, None, False, f"C compilation failed: {proc.stderr.strip()[:500]}"
+        digest = _checksum_path(partial)
+        digest.write_text(_digest(partial))
+        # checksum first: a reader never finds a new library without its checksum;
+        # each replace is atomic, so concurrent builders never see half a file
+        os.replace(digest, _checksum_path(library))
+        os.replace(partial, library)
     loaded, reason = load(library)
     if loaded is None:
         for path in (library, _checksum_path(library)):  # never leave an unloadable entry

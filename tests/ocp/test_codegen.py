@@ -96,3 +96,24 @@ def test_a_cache_directory_that_is_a_file_is_named_as_not_a_directory(tmp_path):
     with pytest.raises(NotADirectoryError) as info:
         cache_directory(a_file)
     assert info.value.filename == str(a_file) and a_file.read_text() == "mine"
+
+
+def test_a_full_disk_while_building_names_the_cache_directory(tmp_path, monkeypatch):
+    """ENOSPC inside the build (the compiler's or CasADi's writes carry no file name) was
+    an internal error naming nothing; it names the cache directory, which the CLI reports
+    as the user's path (exit 2). Nothing is left in the cache."""
+    import ocp.codegen.cache as cache
+
+    def full(path):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(cache, "_digest", full)
+    f, _ = _loop(QuarterCar())
+    with pytest.raises(OSError, match="No space left") as info:
+        build(f, cache_dir=tmp_path)
+    assert info.value.filename == str(tmp_path.resolve())
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_cache_directory_under_an_unknown_users_home_is_bad_input():
+    with pytest.raises(ValueError, match="its home directory cannot be determined"):
+        cache_directory("~no-such-user-semiactive/cache")
