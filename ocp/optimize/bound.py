@@ -31,7 +31,7 @@ from controllers.mpc import MPC, MPCSettings
 from controllers.passive import Passive
 from controllers.ride_cost import RideCost
 from controllers.scheduled import ScheduledDamping
-from models._validation import check_choice, check_positive, check_positive_int
+from models._validation import check_choice, check_memory, check_positive, check_positive_int
 from models.roads import ISO8608Road
 from models.vehicles import QuarterCar
 from ocp.codegen.mpc import compiled_step_factory
@@ -39,6 +39,7 @@ from ocp.integrators import get_integrator
 from ocp.optimize._ipopt import ACCEPTED, IterationProgress
 from ocp.optimize._ipopt import solve as solve_ipopt
 from ocp.optimize.bound_nlp import bound_problem, bound_solver, decode, scaled_guess
+from ocp.sim.checks import time_grid
 from ocp.sim.metrics import ride_cost_of
 from ocp.sim.result import SimulationResult
 from ocp.sim.simulate import simulate
@@ -58,6 +59,12 @@ _START_LABELS = {"lqr": "clipped LQR (output weights)", "passive": "passive (b_m
                  "hard": "hard (b_max)", "cold": "cold", "mpc": "preview MPC"}
 #: relative velocity [m/s] below which a run's damping is read as b_min
 _V_TINY = 1e-9
+#: peak memory of the NLP, its derivatives and IPOPT's factorisation per decision
+#: variable (a sample's nx states and nu dampings) [B]. Measured: peak RSS (ru_maxrss) at
+#: dt = 2e-3 s, max_iter 3, 5 s → 20 s: quarter car (5 a sample) 214 → 304 MiB, 12.3 KiB
+#: a sample (20 → 80 s: 12.3 KiB; max_iter 30: the same); quarter car with seat (8 a
+#: sample) 241 → 410 MiB, 23.2 KiB a sample: 2.5–2.9 KiB a variable, rounded up
+_BYTES_PER_VARIABLE = 3 * 1024
 
 
 class BoundError(RuntimeError):
@@ -170,6 +177,14 @@ def _check_options(cost, hessian, max_iter, tol, actuators, vehicle):
         raise ValueError(f"no clairvoyant bound: {reason}")
 
 
+def _check_memory(vehicle, duration, dt) -> None:
+    """Refuse a bound whose NLP would not fit in memory, before any run or the NLP."""
+    n = time_grid(duration, dt)
+    check_memory(f"the clairvoyant bound on {n:,} samples ({n * dt:g} s at dt = {dt:g} s)",
+                 n * (vehicle.nx + vehicle.nu) * _BYTES_PER_VARIABLE,
+                 "shorten the run or use a larger dt")
+
+
 def refusal(vehicle, actuators) -> str | None:
     """Why the clairvoyant bound is not posed for ``vehicle`` with ``actuators``, or
     ``None``: it predicts one road input on the exact discretisation of a linear car, and
@@ -229,7 +244,8 @@ def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,
     Raises
     ------
     ValueError
-        Bad input (also everything :func:`simulate` rejects) or a nonlinear plant.
+        Bad input (also everything :func:`simulate` rejects), a nonlinear plant, or a
+        program that would not fit in memory (refused before it is built).
     BoundError
         IPOPT did not converge (status other than Solve_Succeeded /
         Solved_To_Acceptable_Level).
@@ -239,6 +255,7 @@ def clairvoyant_bound(road=None, vehicle=None, *, cost: RideCost | None = None,
     cost = cost if cost is not None else RideCost()
     actuators = tuple(actuators) if actuators is not None else vehicle.default_actuators()
     _check_options(cost, hessian, max_iter, tol, actuators, vehicle)
+    _check_memory(vehicle, duration, dt)
     sim = dict(duration=duration, dt=dt, cache_dir=cache_dir)
 
     # the passive run: validates the input as simulate does, and scales the problem
