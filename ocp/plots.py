@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 
 from ocp.files import checked_output, replacing
 
-from ocp.studies.compare import TABLE_METRICS
+from ocp.studies.compare import TABLE_METRICS, ratio
 from ocp.studies.reproduce import CONTROLLERS
 from ocp.studies.thesis import ROAD_TITLES, ROADS
 
@@ -76,15 +76,22 @@ def _colours(n: int):
 
 
 def plot_ratios(results: list, ax, baseline: int = 0) -> None:
-    """Bar chart of each run's metrics as a ratio to ``results[baseline]`` (1 = no change)."""
+    """Bar chart of each run's metrics as a ratio to ``results[baseline]`` (1 = no change);
+    an undefined ratio (:func:`~ocp.studies.compare.ratio`) is no bar but ``n/a``."""
     base = results[baseline]
     keys = [k for k, _ in TABLE_METRICS]
     width = 0.8 / len(results)
     for i, (r, colour) in enumerate(zip(results, _colours(len(results)))):
-        ratios = [r.metric(k) / base.metric(k) for k in keys]
-        ax.barh(np.arange(len(keys)) + i * width, ratios, height=width, color=colour,
-                label=r.info["controller"])
+        ratios = [ratio(r.metric(k), base.metric(k)) for k in keys]
+        rows = np.arange(len(keys)) + i * width
+        ax.barh(rows, [np.nan if q is None else q for q in ratios], height=width,
+                color=colour, label=r.info["controller"])
+        for row, q in zip(rows, ratios):
+            if q is None:
+                ax.text(0.01, row, "n/a", va="center", fontsize=6, color=colour,
+                        transform=ax.get_yaxis_transform())  # x in axes, y in data
     ax.axvline(1.0, color="0.3", lw=0.8)
+    ax.set_ylim(-width / 2 - 0.1, len(keys) - width / 2 - 0.1)  # n/a rows hold no bar
     ax.set_yticks(np.arange(len(keys)) + 0.4 - width / 2, [t for _, t in TABLE_METRICS])
     ax.invert_yaxis()
     ax.set_xlabel(f"ratio to {base.info['controller']}")

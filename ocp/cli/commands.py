@@ -85,6 +85,11 @@ def _scenario(args):
            for k, default in ISO_OPTIONS.items()}
     road = make_road(args.road, speed=args.speed, amplitude=args.amplitude,
                      frequency=args.frequency, **iso)
+    start = getattr(road, "start", None)  # when a deterministic road begins to move [s]
+    if start is not None and 0.0 < args.duration <= start:
+        raise ValueError(f"the {args.road} at {start:g} s is after the end of the "
+                         f"{args.duration:g} s run: the car would not move; give a "
+                         f"--duration longer than {start:g} s")
     options = dict(duration=args.duration, dt=args.dt, integrator=args.integrator,
                    substeps=args.substeps, backend=args.backend or "auto",
                    cache_dir=args.cache_dir)

@@ -8,7 +8,7 @@ from ocp.optimize.bound import BoundResult
 from ocp.sim.metrics import ride_cost_of
 from ocp.sim.simulate import simulate
 
-__all__ = ["compare", "comparison_table", "gain_fraction", "TABLE_METRICS"]
+__all__ = ["compare", "comparison_table", "gain_fraction", "ratio", "TABLE_METRICS"]
 
 #: (metric key, column title) shown in comparison tables
 TABLE_METRICS = (
@@ -26,6 +26,16 @@ def compare(controllers, road, vehicle, *, actuators=None, progress: bool = True
     """Simulate every controller on the same road and vehicle; returns the results."""
     bar = tqdm(controllers, desc="controllers", disable=None if progress else True, leave=False)
     return [simulate(road, vehicle, c, actuators=actuators, **sim_options) for c in bar]
+
+
+def ratio(value: float, baseline: float) -> float | None:
+    """``value / baseline``, or ``None`` (shown ``n/a``, JSON ``null``) for a baseline of
+    0: a metric the baseline run never excited (a road that did nothing) has no ratio."""
+    return float(value / baseline) if baseline else None
+
+
+def _cell(number: float | None, spec: str) -> str:
+    return "n/a" if number is None else format(number, spec)
 
 
 def _value(result, key: str, bound: BoundResult | None) -> float:
@@ -61,12 +71,21 @@ def gain_fraction(controller_result, passive_result, bound_result, key: str = "c
     return float((p - c) / (p - b))
 
 
+def _gain_or_none(result, passive, bound, key: str) -> float | None:
+    """:func:`gain_fraction`, or ``None`` where it is undefined."""
+    try:
+        return gain_fraction(result, passive, bound, key)
+    except ValueError:  # the bound does not improve on passive for key
+        return None
+
+
 def comparison_table(results: list, baseline: int = 0, bound=None) -> str:
     """A plain-text table: each metric and its ratio to ``results[baseline]``.
 
     With ``bound`` (a :class:`~ocp.optimize.bound.BoundResult` on the same road) the bound
     is a row too, and two columns give each run's gain as a fraction of the bound's
-    (:func:`gain_fraction`): in ride cost and in RMS comfort acceleration.
+    (:func:`gain_fraction`): in ride cost and in RMS comfort acceleration. A ratio or a
+    fraction that is undefined (:func:`ratio`; a bound no better than passive) is ``n/a``.
     """
     base = results[baseline]
     runs = results + ([bound.result] if bound is not None else [])
@@ -77,10 +96,10 @@ def comparison_table(results: list, baseline: int = 0, bound=None) -> str:
     for r in runs:
         cells = [r.info["controller"]]
         for key, _ in TABLE_METRICS:
-            v, b = r.metric(key), base.metric(key)
-            cells.append(f"{v:.4g} ({v / b:.3f})" if b else f"{v:.4g}")
+            v = r.metric(key)
+            cells.append(f"{v:.4g} ({_cell(ratio(v, base.metric(key)), '.3f')})")
         if bound is not None:
-            cells += [f"{gain_fraction(r, base, bound, key):.3f}"
+            cells += [_cell(_gain_or_none(r, base, bound, key), ".3f")
                       for key in ("cost", "rms_comfort_acc")]
         rows.append(cells)
     widths = [max(len(str(row[i])) for row in [head] + rows) for i in range(len(head))]

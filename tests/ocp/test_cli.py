@@ -315,3 +315,31 @@ def test_the_help_states_the_default_dt_each_verb_uses(capsys, verb, dt):
     with pytest.raises(SystemExit):
         parser.parse_args([verb, "--help"])
     assert f"(default {dt:g})" in " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize("verb, road", [("simulate", "step"), ("compare", "step"),
+                                        ("bound", "bump")])
+def test_a_run_that_ends_before_the_road_moves_is_refused(capsys, monkeypatch, verb, road):
+    for work in ("simulate", "compare", "bound_for"):
+        monkeypatch.setattr(f"ocp.cli.commands.{work}", _fails)
+    code, out, err = run_cli(capsys, verb, "--road", road, "--duration", "0.4", "--no-bound"
+                             if verb == "compare" else "--json")
+    assert code == 2 and out == ""
+    assert f"the {road} at 0.5 s is after the end of the 0.4 s run" in err
+    assert "--duration longer than 0.5 s" in err and len(err.strip().splitlines()) == 1
+
+
+def _fails(*args, **kwargs):
+    raise AssertionError("the run started")
+
+
+def test_compare_on_a_road_that_excites_nothing_says_n_a(capsys, tmp_path):
+    png = tmp_path / "flat.png"
+    code, out, err = run_cli(capsys, "compare", "--road", "step", "--amplitude", "0",
+                             "--duration", "0.6", "--controllers", "skyhook", "--plot", str(png))
+    assert code == 0, err
+    rows = {line.split()[0]: line for line in out.splitlines()
+            if line.startswith(("passive", "skyhook", "clairvoyant"))}
+    assert len(rows) == 3
+    assert all(row.count("n/a") == 8 for row in rows.values())  # 6 ratios, 2 gains
+    assert "nan" not in out.lower() and png.stat().st_size > 10_000
