@@ -125,7 +125,8 @@ def bound_solver(p: BoundProblem, ipopt: dict, callback=None):
     """``(solver, bounds)``: the IPOPT solver of the NLP and its variable bounds
     (``lbx``, ``ubx``, ``lbg``, ``ubg``); ``ipopt`` are IPOPT's options, ``callback`` an
     optional ``casadi.Callback`` called at every iteration."""
-    opts = {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", **ipopt}}
+    opts = {"print_time": False, "show_eval_warnings": False,
+            "ipopt": {"print_level": 0, "sb": "yes", **ipopt}}
     if callback is not None:
         opts["iteration_callback"] = callback
     solver = ca.nlpsol("clairvoyant_bound", "ipopt", _nlp(p), opts)

@@ -28,6 +28,16 @@ CSV_OPTIONAL = ("voltage",)
 
 #: relative tolerance on the sample spacing
 _DT_RTOL = 1e-3
+#: largest magnitude of a series in a damper record (SI units): the largest MR dampers
+#: (seismic, 200 kN) give 2e5 N, so 1e7 N is no damper's force; no damper strokes 10 m
+#: or moves its piston at 100 m/s. Also keeps the force's mean square finite (F² overflows
+#: beyond 1e154 N).
+_LARGEST = {"x": (10.0, "m", "stroke"), "v": (100.0, "m/s", "piston velocity"),
+            "force": (1e7, "N", "damper force")}
+#: range of RMS(v) / RMS(dx/dt) accepted, dx/dt the central differences of x: a unit
+#: slip is a factor of 1e3 or more, while central differences of a sine at 10 samples
+#: a cycle are only 6.5 % short (sin(ω·dt)/(ω·dt)), and noise on x or v adds little
+_V_RATIO = (0.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -89,8 +99,8 @@ def _split(t, x, v, force, voltage) -> list:
 
 
 def _voltage(uu, n: int, index: int | None, where: str, v_max: float | None) -> np.ndarray:
-    """The record's voltage series: zeros for Bouc-Wen without one, else checked against
-    the model (``v_max`` None: Bouc-Wen, which takes one constant voltage only)."""
+    """The record's voltage series: zeros for Bouc-Wen (``v_max`` None), which has no
+    voltage input and refuses a non-zero one, else checked against ``[0, v_max]``."""
     if uu is None:
         if v_max is not None:
             raise ValueError("the spencer model needs the command voltage (voltage=, or "
@@ -99,15 +109,39 @@ def _voltage(uu, n: int, index: int | None, where: str, v_max: float | None) -> 
     u = _series("voltage", np.full(n, uu, dtype=object) if np.ndim(uu) == 0 else uu, index)
     if u.size != n:
         raise ValueError(f"voltage has {u.size} samples but t has {n}{where}")
-    if v_max is None:  # Bouc-Wen: a fit holds for one voltage
-        if np.ptp(u) > 0.0:
-            raise ValueError("the bouc-wen model has no voltage input: its parameters "
-                             "hold for one voltage; fit each voltage's records "
-                             "separately, or use the spencer model")
+    if v_max is None and np.any(u != 0.0):  # Bouc-Wen: fitted at one current
+        raise ValueError(f"the bouc-wen model has no voltage input{where} (got "
+                         f"{u.min():g} to {u.max():g} V): its parameters hold for the one "
+                         f"current the record was measured at; drop the voltage column "
+                         f"(or give zeros), or use the spencer model")
     elif u.min() < 0.0 or u.max() > v_max:
         raise ValueError(f"voltage must lie within [0, {v_max:g}] V{where}, got "
                          f"{u.min():g} to {u.max():g} V")
     return u
+
+
+def _check_magnitudes(arrs: dict, where: str) -> None:
+    """Refuse a value beyond :data:`_LARGEST` (the first named by sample and CSV row)."""
+    for name, (largest, unit, what) in _LARGEST.items():
+        big = np.flatnonzero(np.abs(arrs[name]) > largest)
+        if big.size:
+            k = int(big[0])
+            raise ValueError(f"{name}{where} at sample {k} (data row {k + 1} of a CSV) is "
+                             f"{arrs[name][k]:g} {unit}: a {what} beyond {largest:g} {unit} "
+                             f"is not a damper record; are x, v, force in m, m/s, N?")
+
+
+def _check_units(x: np.ndarray, v: np.ndarray, dt: float, where: str) -> None:
+    """Refuse a record whose ``v`` is not ``dx/dt`` (:data:`_V_RATIO`): t, x and v in
+    inconsistent units (a record with ``v = 0`` throughout is left to the motion check)."""
+    rms_v = float(np.sqrt(np.mean(v ** 2)))
+    rms_dxdt = float(np.sqrt(np.mean(np.gradient(x, dt) ** 2)))
+    if rms_v == 0.0 or _V_RATIO[0] * rms_dxdt <= rms_v <= _V_RATIO[1] * rms_dxdt:
+        return
+    ratio = rms_v / rms_dxdt if rms_dxdt > 0.0 else math.inf
+    raise ValueError(f"v{where} is {ratio:.2g} times dx/dt (RMS {rms_v:.3g} against "
+                     f"{rms_dxdt:.3g}, dx/dt from the differences of x over t): are t, x, "
+                     f"v in s, m, m/s?")
 
 
 def _records(t, x, v, force, voltage, v_max: float | None) -> list:
@@ -123,6 +157,7 @@ def _records(t, x, v, force, voltage, v_max: float | None) -> list:
         for name in ("x", "v", "force"):
             if arrs[name].size != n:
                 raise ValueError(f"{name} has {arrs[name].size} samples but t has {n}{where}")
+        _check_magnitudes(arrs, where)
         if n < MIN_SAMPLES:
             raise ValueError(f"too few samples{where}: {n}; identification needs at least "
                              f"{MIN_SAMPLES}")
@@ -136,6 +171,7 @@ def _records(t, x, v, force, voltage, v_max: float | None) -> list:
             raise ValueError(f"t must be uniformly sampled{where}: steps range from "
                              f"{steps.min():g} to {steps.max():g} s (resample the record)")
         u = _voltage(uu, n, index, where, v_max)
+        _check_units(arrs["x"], arrs["v"], float(dt), where)
         records.append(_Record(arrs["t"], arrs["x"], arrs["v"], arrs["force"], u, float(dt)))
     if not any(np.any(r.v != 0.0) for r in records):
         raise ValueError("the piston never moves (v = 0 throughout): nothing to identify")
@@ -172,7 +208,8 @@ def load_csv(path, progress: bool = False) -> dict:
     with open(path, "rb") as raw, tqdm(total=path.stat().st_size, unit="B", unit_scale=True,
                                        desc=f"reading {path.name}", leave=False,
                                        disable=None if progress else True) as bar:
-        text = io.TextIOWrapper(raw, encoding="utf-8", newline="")
+        # utf-8-sig: a byte-order mark (as Excel writes) is not part of the header
+        text = io.TextIOWrapper(raw, encoding="utf-8-sig", newline="")
         try:
             data, count = _parse(path, csv.reader(text), lambda: bar.update(raw.tell() - bar.n))
         except UnicodeDecodeError as exc:

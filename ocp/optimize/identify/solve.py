@@ -203,8 +203,8 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     voltage : array_like, float or list, optional
         Command voltage [V] within ``[0, v_max]`` — required for ``"spencer"``; held
         over each sample. A float is a constant voltage; with several records, one value
-        or array per record. Bouc-Wen has no voltage input: a constant one is accepted
-        (and ignored), a varying one rejected.
+        or array per record. Bouc-Wen has no voltage input: one other than zero is
+        refused (its parameters hold for the current the record was measured at).
     initial : params dataclass or dict, optional
         The initial guess (a dict overrides fields of the thesis parameters); default
         the thesis parameters. Free parameters must be positive here (log scaling),
@@ -236,7 +236,8 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     ------
     ValueError
         Bad input: unknown model, mismatched lengths, non-finite values, t not strictly
-        increasing or not uniform, fewer than :data:`MIN_SAMPLES` samples, voltage
+        increasing or not uniform, fewer than :data:`MIN_SAMPLES` samples, a value no
+        damper gives (force above 1e7 N …), ``v`` not ``dx/dt`` (units), voltage
         missing (Spencer) or outside ``[0, v_max]``, unknown or all parameters fixed, a
         free parameter not positive in ``initial``, a record whose NLP would not fit in
         memory (refused before it is built).
@@ -290,7 +291,8 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     solver = _solver(nlp, n_total, hessian, max_iter, tol, ipopt_options, bar.callback)
     residual_fun = ca.Function("residual", [w], [res * f_rms])
     w0 = np.concatenate([theta0, nlp["x0"]])
-    initial_rms = float(np.sqrt(np.mean(np.array(residual_fun(w0)) ** 2)))
+    with np.errstate(over="ignore"):  # a wild guess's residual: inf, not a warning
+        initial_rms = float(np.sqrt(np.mean(np.array(residual_fun(w0)) ** 2)))
     n_theta = len(free)
     lbx = np.concatenate([lb, np.full(w.numel() - n_theta, -np.inf)])
     ubx = np.concatenate([ub, np.full(w.numel() - n_theta, np.inf)])
@@ -337,7 +339,7 @@ def _solver(nlp: dict, n_total: int, hessian: str, max_iter: int, tol: float,
     the block-assembled ``jac_g`` and, for ``"gauss-newton"``, the Hessian ``Jᵣᵀ Jᵣ / N``;
     ``callback`` is IPOPT's iteration callback (a progress bar), if any."""
     w, g, res = nlp["x"], nlp["g"], nlp["residual"]
-    opts = {"print_time": False, "jac_g": nlp["jac_g"],
+    opts = {"print_time": False, "show_eval_warnings": False, "jac_g": nlp["jac_g"],
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": tol,
                       "mumps_pivot_order": _MUMPS_ORDER,
                       "hessian_approximation": ("limited-memory" if hessian == "limited-memory"

@@ -243,6 +243,17 @@ def _bad(kind):
         kw["voltage"] = -0.1
     elif kind == "bouc-wen-voltage":
         kw["voltage"] = np.linspace(0.0, 1.0, t.size)
+    elif kind == "bouc-wen-constant-voltage":
+        kw["voltage"] = 7.0
+    elif kind in ("huge-force", "long-stroke", "fast-piston"):
+        name, value = {"huge-force": (4, 1e300), "long-stroke": (2, 11.0),
+                       "fast-piston": (3, -101.0)}[kind]
+        args[name] = args[name].copy()
+        args[name][7] = value
+    elif kind == "t-in-ns":
+        args[1] = t * 1e9
+    elif kind == "v-in-cm/s":
+        args[3] = v * 100.0
     elif kind == "fixed-name":
         kw["fixed"] = ("n", "A", "alpha_a")
     elif kind == "all-fixed":
@@ -283,6 +294,13 @@ def _bad(kind):
     ("high-voltage", r"within \[0, 2.25\] V"),
     ("negative-voltage", r"within \[0, 2.25\] V"),
     ("bouc-wen-voltage", "no voltage input"),
+    ("bouc-wen-constant-voltage", r"no voltage input \(got 7 to 7 V\)"),
+    ("huge-force", r"force at sample 7 \(data row 8 of a CSV\) is 1e\+300 N: a damper force "
+                   r"beyond 1e\+07 N is not a damper record"),
+    ("long-stroke", r"x at sample 7 .* is 11 m: a stroke beyond 10 m"),
+    ("fast-piston", r"v at sample 7 .* is -101 m/s: a piston velocity beyond 100 m/s"),
+    ("t-in-ns", r"v is 1e\+09 times dx/dt .*are t, x, v in s, m, m/s\?"),
+    ("v-in-cm/s", r"v is 1e\+02 times dx/dt"),
     ("fixed-name", "unknown bouc-wen parameter.* alpha_a"),
     ("all-fixed", "nothing to identify"),
     ("initial-type", "initial must be a BoucWenParams"),
@@ -394,6 +412,28 @@ def test_a_record_whose_nlp_would_not_fit_is_refused_before_it_is_built(monkeypa
                                              r"substep\(s\) needs about .* only 200 MiB"):
             identify(model, t, x, v, 1e3 * v, 1.0 if model == "spencer" else None)
     assert time.perf_counter() - start < 5.0  # nothing was built
+
+
+def test_a_csv_with_a_byte_order_mark_is_read(tmp_path):
+    """Excel writes UTF-8 with a byte-order mark: it is not part of the first column's
+    name (issue: "missing column(s) 't' (header: \\ufefft,...)")."""
+    path = tmp_path / "bom.csv"
+    path.write_text("t,x,v,force\n" + "".join(",".join(r) + "\n" for r in _rows()),
+                    encoding="utf-8-sig")
+    assert path.read_bytes().startswith(b"\xef\xbb\xbf")
+    data = load_csv(path)
+    assert sorted(data) == ["force", "t", "v", "x"] and data["t"].size == 30
+
+
+def test_ipopt_meeting_a_non_finite_value_prints_nothing(capfd):
+    """A guess whose force overflows ends in one IdentificationError: CasADi's
+    'Inf detected' warnings and numpy's overflow warning are not printed (issue: raw
+    'WARNING("…NaN detected…")' lines on stderr)."""
+    t, x, v, f = _record()
+    with pytest.raises(IdentificationError, match="Invalid_Number_Detected"):
+        identify("bouc-wen", t, x, v, f, initial={"alpha": 1e300}, refine_initial=False)
+    out, err = capfd.readouterr()
+    assert (out, err) == ("", "")
 
 
 def test_a_binary_or_nul_csv_is_refused_naming_the_file(tmp_path):
