@@ -124,7 +124,22 @@ def _controllers(passive_result):
 
 def reproduce(duration: float = 10.0, dt: float = 1e-3, progress: bool = True,
               **sim_options) -> Reproduction:
-    """Run passive, thesis LQR and thesis-scaled FLC on the four roads, both vehicles."""
+    """Run passive, thesis LQR and thesis-scaled FLC on the four roads, both vehicles.
+
+    Raises
+    ------
+    ValueError
+        ``duration`` does not pass the latest start of a thesis road (the step and the
+        bump, 0.5 s): the car would not move, and the FLC's scales (the passive run's
+        peaks) would be 0.
+    """
+    latest = max(getattr(road, "start", 0.0) for road in ROADS.values())
+    if not duration > latest:
+        starts = ", ".join(f"the {name} at {road.start:g} s" for name, road in ROADS.items()
+                           if getattr(road, "start", 0.0) == latest)
+        raise ValueError(f"the duration must be longer than {latest:g} s (got {duration:g} "
+                         f"s): the thesis' roads begin by then ({starts}), and the FLC is "
+                         f"scaled by the passive run's peaks")
     rows, results = [], {}
     jobs = [(v, r) for v in (QuarterCar(), QuarterCarSeat()) for r in ROADS]
     qc_passive = {}

@@ -2,6 +2,7 @@
 independent path (closed form; the controller written out in numpy on the exact
 discretisation) and pinned as a regression check."""
 import json
+import sys
 
 import control
 import numpy as np
@@ -155,3 +156,17 @@ def test_cli_reproduce_json(capsys):
     assert main(["reproduce", "--duration", "2", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert len(data["rows"]) == 2 * len(THESIS_ROADS) * len(CONTROLLERS) and data["choices"]
+
+
+@pytest.mark.parametrize("duration", ["0.5", "0.2"])
+def test_a_run_that_ends_before_the_roads_begin_is_refused_up_front(capsys, monkeypatch,
+                                                                    duration):
+    monkeypatch.setattr(sys.modules["ocp.studies.reproduce"], "simulate", _never)
+    assert main(["reproduce", "--duration", duration]) == 2
+    err = capsys.readouterr().err
+    assert f"the duration must be longer than 0.5 s (got {duration} s)" in err
+    assert "the step at 0.5 s, the bump at 0.5 s" in err and "scale" in err
+
+
+def _never(*args, **kwargs):
+    raise AssertionError("a run started")
