@@ -108,6 +108,20 @@ def _fixed(spec: _Model, fixed) -> tuple:
     return fixed
 
 
+def _check_start(spec: _Model, params, free: tuple) -> None:
+    """Refuse a free parameter that is not positive in the guess (log scaling), and a
+    free ``x0`` without a positive stiffness (it is fitted through ``−k·x0``)."""
+    for name in free:
+        if name != "x0" and not getattr(params, name) > 0.0:
+            raise ValueError(f"the initial {name} is {getattr(params, name):g}: a free "
+                             f"parameter must start positive (it is scaled in log space); "
+                             f"give a positive guess or fix it")
+    k_name = spec.stiffness
+    if "x0" in free and not getattr(params, k_name) > 0.0:
+        raise ValueError(f"x0 is identified through the offset −{k_name}·x0, which needs "
+                         f"{k_name} > 0; fix x0 or give a positive {k_name}")
+
+
 # --------------------------------------------------------------------------- states
 def _simulate(model: _Parametric, rec: _Record, m: int, pvec: np.ndarray):
     """The guess's states: stages ``(3, nz, K)`` and sample states ``(nz, n)``, by Newton on

@@ -76,7 +76,7 @@ from ocp.optimize._ipopt import ACCEPTED as _ACCEPTED
 from ocp.optimize._ipopt import IterationProgress
 from ocp.optimize._ipopt import solve as solve_ipopt
 from ocp.optimize.identify.data import _records, load_csv
-from ocp.optimize.identify.guess import _fixed, _guess, _initial, _model
+from ocp.optimize.identify.guess import _check_start, _fixed, _guess, _initial, _model
 from ocp.optimize.identify.transcription import _Parametric, _state_scale, _transcribe
 
 __all__ = ["HESSIANS", "IdentificationError", "IdentificationResult", "identify",
@@ -110,7 +110,10 @@ class IdentificationResult:
     params : BoucWenParams or SpencerParams
         The fitted parameters (fixed ones at their initial values).
     initial : BoucWenParams or SpencerParams
-        The guess IPOPT started from (after the linear refinement).
+        The initial guess given (default the thesis parameters).
+    refined_initial : BoucWenParams or SpencerParams
+        The guess IPOPT started from: ``initial`` with its force-linear parameters
+        refined by linear least squares (``refine_initial``; else ``initial``).
     free, fixed : tuple of str
         Parameters identified / held.
     rms_residual : float
@@ -136,6 +139,7 @@ class IdentificationResult:
     model: str
     params: object
     initial: object
+    refined_initial: object
     free: tuple
     fixed: tuple
     rms_residual: float
@@ -160,8 +164,8 @@ class IdentificationResult:
         """JSON-ready summary (no time series)."""
         return {"model": self.model,
                 "params": {f.name: getattr(self.params, f.name) for f in fields(self.params)},
-                "initial": {f.name: getattr(self.initial, f.name)
-                            for f in fields(self.initial)},
+                **{key: {f.name: getattr(p, f.name) for f in fields(p)} for key, p in
+                   (("initial", self.initial), ("refined_initial", self.refined_initial))},
                 "free": list(self.free), "fixed": list(self.fixed),
                 "rms_residual": self.rms_residual, "relative_rms": self.relative_rms,
                 "status": self.status, "iterations": self.iterations,
@@ -180,6 +184,12 @@ class IdentificationResult:
                    "fixed" if f.name in self.fixed else "setting")
             mark = "  (at its bound)" if f.name in self.at_bounds else ""
             lines.append(f"  {f.name:8s} {getattr(self.params, f.name):14.6g}   {tag}{mark}")
+        was, now = self.initial, self.refined_initial
+        refined = [f"{n} {getattr(was, n):.4g} -> {getattr(now, n):.4g}" for n in self.free
+                   if getattr(was, n) != getattr(now, n)]
+        if refined:
+            lines.append("  IPOPT started from the initial guess refined by linear least "
+                         "squares: " + ", ".join(refined))
         return "\n".join(lines)
 
 
@@ -222,7 +232,8 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     substeps : int
         Collocation intervals per sample (raise it for coarse samples of a stiff damper).
     refine_initial : bool
-        Refine the guess's force-linear parameters by linear least squares first.
+        Refine the force-linear parameters of ``initial`` by linear least squares
+        first (the result reports both: ``initial``, ``refined_initial``).
     ipopt_options : dict, optional
         Further IPOPT options by name; they override the ones above.
     progress : bool
@@ -263,14 +274,7 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     names = spec.parameter_names()
     free = tuple(n for n in names if n not in fixed)
     k_name = spec.stiffness
-    for name in free:
-        if name != "x0" and not getattr(params0, name) > 0.0:
-            raise ValueError(f"the initial {name} is {getattr(params0, name):g}: a free "
-                             f"parameter must start positive (it is scaled in log space); "
-                             f"give a positive guess or fix it")
-    if "x0" in free and not getattr(params0, k_name) > 0.0:
-        raise ValueError(f"x0 is identified through the offset −{k_name}·x0, which needs "
-                         f"{k_name} > 0; fix x0 or give a positive {k_name}")
+    _check_start(spec, params0, free)
     m = substeps
     mdl = _Parametric(spec, params0, free)
     nz = mdl.nz
@@ -278,6 +282,7 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
     f_rms = float(np.sqrt(np.mean(F_all ** 2)))
 
     # ---- the initial guess: states simulated, force-linear parameters refined
+    given = params0
     params0, sims, simulated = _guess(spec, mdl, params0, free, records, m, refine_initial)
     scale = _state_scale(sims, nz, v_max)
 
@@ -327,9 +332,9 @@ def identify(model: str, t, x, v, force, voltage=None, *, initial=None, fixed=No
             "force_rms": f_rms, "solver": "ipopt (mumps)",
             "initial_states": "simulated" if simulated else "at rest"}
     return IdentificationResult(
-        model=spec.name, params=params, initial=params0, free=free, fixed=fixed,
-        rms_residual=rms, relative_rms=rms / f_rms, status=status, iterations=iterations,
-        solve_seconds=solve_seconds, build_seconds=build_seconds,
+        model=spec.name, params=params, initial=given, refined_initial=params0, free=free,
+        fixed=fixed, rms_residual=rms, relative_rms=rms / f_rms, status=status,
+        iterations=iterations, solve_seconds=solve_seconds, build_seconds=build_seconds,
         fitted_force=F_all + fitted_res, residual=fitted_res, at_bounds=at_bounds, info=info)
 
 

@@ -115,6 +115,24 @@ def test_substeps_for_coarse_samples_and_a_free_exponent():
     assert max(free_n.relative_errors(BW_TRUTH).values()) < 1e-3
 
 
+def test_the_users_initial_guess_is_reported_beside_the_refined_one(bw_loops):
+    """``initial`` is the guess given, ``refined_initial`` the least-squares refinement
+    IPOPT started from, and the text says which values were refined (issue:
+    ``--initial alpha=1e300`` was reported as the refined guess, the user's value lost)."""
+    lp = bw_loops[2]
+    res = identify("bouc-wen", lp["t"], lp["x"], lp["v"], lp["force"],
+                   initial={"alpha": 1e300}, max_iter=100)
+    assert res.initial == BoucWenParams(alpha=1e300)
+    assert res.refined_initial.alpha < 1e6 and res.refined_initial.gamma == 1e6
+    assert res.as_dict()["initial"]["alpha"] == 1e300
+    assert res.as_dict()["refined_initial"]["alpha"] == res.refined_initial.alpha
+    assert "refined by linear least squares: alpha 1e+300 -> " in res.text()
+    plain = identify("bouc-wen", lp["t"], lp["x"], lp["v"], lp["force"],
+                     refine_initial=False, max_iter=100)
+    assert plain.initial == plain.refined_initial == BoucWenParams()
+    assert "refined" not in plain.text()
+
+
 def test_the_guess_states_solve_the_nlps_own_defects(bw_loops):
     """The guess's Newton solve and the NLP share one collocation residual: the simulated
     stages zero the NLP's (scaled) defects on every interval, to Newton's tolerance."""
