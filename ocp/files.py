@@ -34,14 +34,14 @@ def _target(path) -> Path:
     """``path`` checked by :func:`checked_output`, without the probe."""
     if path is None or str(path).strip() == "":
         raise ValueError("an output file needs a name (got an empty one)")
-    path = Path(path).expanduser()
-    if path.is_symlink():  # the file the link names is written (renaming would replace the link)
-        path = path.resolve()
-    if path.is_dir():
-        raise IsADirectoryError(21, "Is a directory", str(path))
-    if path.exists() and not path.is_file():
-        raise ValueError(f"cannot write {path}: not a regular file (the tool writes a file "
+    given = Path(path).expanduser()  # asked through any link, named as the user named it
+    if given.is_dir():
+        raise IsADirectoryError(21, "Is a directory", str(given))
+    if given.exists() and not given.is_file():  # /dev/stdout (a link to a pipe), a FIFO
+        raise ValueError(f"cannot write {given}: not a regular file (the tool writes a file "
                          f"whole under a temporary name, then renames it into place)")
+    # the file the link names is written (renaming would replace the link)
+    path = given.resolve() if given.is_symlink() else given
     if not path.parent.is_dir():
         raise FileNotFoundError(2, "No such directory", str(path.parent))
     return path
