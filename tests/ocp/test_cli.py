@@ -251,7 +251,7 @@ def test_interrupt_and_closed_pipe(capsys, monkeypatch):
     assert code == 130 and err.strip() == "semiactive: interrupted"
     monkeypatch.undo()
     monkeypatch.setattr(sys, "stdout", _ClosedPipe())
-    code, _, err = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.1")
+    code, _, err = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.6")
     assert code == 141 and err == ""
 
 

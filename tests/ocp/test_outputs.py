@@ -123,7 +123,7 @@ def test_a_full_disk_leaves_the_old_file_and_names_the_path(capsys, monkeypatch,
     path = tmp_path / name
     path.write_text("the previous run")
     monkeypatch.setattr(os, "fsync", _disk_full)
-    code, out, err = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.2",
+    code, out, err = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.6",
                              option, str(path))
     assert code == 2 and not out
     assert _one_error_line(err) == f"semiactive: error: cannot write {path}: No space left on device"
@@ -138,7 +138,7 @@ def test_a_file_the_user_names_through_a_link_is_written_there(capsys, tmp_path)
     target.parent.mkdir()
     target.write_text("old")
     link.symlink_to(target)
-    code, _, _ = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.2",
+    code, _, _ = run_cli(capsys, "simulate", "--road", "step", "--duration", "0.6",
                          "--out", str(link))
     assert code == 0 and link.is_symlink() and target.read_text().startswith("t [s],")
 
