@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib import colormaps, rcParams
+from matplotlib import colormaps
 from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.figure import Figure
 
@@ -27,16 +27,18 @@ _PANELS = (("comfort", "acceleration [m/s²]"), ("tire_deflection", "tyre deflec
 
 def figure_format(path) -> str:
     """The format a figure at ``path`` is written in: its extension's (``png``, ``pdf``,
-    ``svg``...), or Matplotlib's default for a name without one.
+    ``svg``...).
 
     Raises
     ------
     ValueError
-        An extension Matplotlib cannot write.
+        No extension (the name would hide the format), or one Matplotlib cannot write.
     """
-    suffix = Path(path).suffix.lower().lstrip(".")
-    kind = suffix or rcParams["savefig.format"]
+    kind = Path(path).suffix.lower().lstrip(".")
     supported = FigureCanvasBase.get_supported_filetypes()
+    if not kind:
+        raise ValueError(f"cannot write {path}: a figure's name needs an extension that "
+                         f"names its format, e.g. {Path(path).name}.png")
     if kind not in supported:
         raise ValueError(f"cannot write {path}: unknown figure format {kind!r}; use a name "
                          f"ending in {', '.join('.' + k for k in sorted(supported))}")
@@ -44,10 +46,11 @@ def figure_format(path) -> str:
 
 
 def check_figure_path(path) -> Path:
-    """``path`` if a figure can be written there (:func:`figure_format`,
-    :func:`ocp.files.checked_output`), checked before the work that draws it."""
-    figure_format(path)
-    return checked_output(path)
+    """``path`` if a figure can be written there (:func:`ocp.files.checked_output`, then
+    :func:`figure_format`), checked before the work that draws it."""
+    checked = checked_output(path)
+    figure_format(path)  # the name the user gave says the format, as in save()
+    return checked
 
 
 def save(fig: Figure, path) -> None:

@@ -64,6 +64,7 @@ def _target(request, tmp_path, pattern: str) -> str:
 @pytest.mark.parametrize("target, named, words", [
     ("/dev/full", "/dev/full", "not a regular file"),
     ("{tmp}/fig.xyz", "{tmp}/fig.xyz", "unknown figure format 'xyz'"),
+    ("{tmp}/noext", "{tmp}/noext", "needs an extension that names its format"),
     ("{tmp}/missing/fig.png", "{tmp}/missing", "No such directory"),
     ("{ro}/fig.png", "{ro}", ""),
 ])
