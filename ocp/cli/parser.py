@@ -31,6 +31,20 @@ def _path(text: str) -> str:
     return text
 
 
+class _Distinct(argparse.Action):
+    """A list option (``nargs="+"``) whose values are each given once: a repeat would run
+    twice in a table, or be merged into one key of the JSON."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = []
+        for value in values:
+            if value in seen:
+                shown = f"{value:g}" if isinstance(value, float) else value
+                raise argparse.ArgumentError(self, f"{shown} is given twice; give each once")
+            seen.append(value)
+        setattr(namespace, self.dest, values)
+
+
 def _debug_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--debug", action="store_true",
                    help="on an internal error, print the full traceback")
@@ -87,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=_path, metavar="FILE.csv", help="save the time series as CSV")
     cmp_ = sub.add_parser("compare", help="all controllers on one road: table and figure")
     _scenario_args(cmp_)
-    cmp_.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS),
+    cmp_.add_argument("--controllers", nargs="+", action=_Distinct, choices=list(CONTROLLERS),
                       help="default: every controller that runs on the vehicle")
     cmp_.add_argument("--no-bound", action="store_true",
                       help="skip the clairvoyant bound (an IPOPT solve of the whole road)")
@@ -99,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     dmp.add_argument("--model", default="spencer", choices=list(DAMPERS))
     dmp.add_argument("--frequency", type=float, default=2.5, help="stroke frequency [Hz]")
     dmp.add_argument("--amplitude", type=float, default=0.015, help="stroke amplitude [m]")
-    dmp.add_argument("--voltage", type=float, nargs="+",
+    dmp.add_argument("--voltage", type=float, nargs="+", action=_Distinct,
                      help="command voltages [V] (spencer: 0-2.25, default 0 0.75 1.5 2.25; "
                           "bingham and bouc-wen have no voltage input)")
     dmp.add_argument("--json", action="store_true", help="print one JSON object")
@@ -114,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--model", default="bouc-wen", choices=list(IDENTIFIABLE))
     idf.add_argument("data", type=_path, metavar="DATA.csv",
                      help="header t,x,v,force[,voltage] in SI (s, m, m/s, N, V)")
-    idf.add_argument("--fixed", nargs="+", metavar="NAME",
+    idf.add_argument("--fixed", nargs="+", action=_Distinct, metavar="NAME",
                      help="parameters held at their initial values (replaces the default: "
                           "bouc-wen n A; spencer n A eta c1b)")
     idf.add_argument("--initial", action="append", default=[], metavar="NAME=VALUE",

@@ -343,3 +343,17 @@ def test_compare_on_a_road_that_excites_nothing_says_n_a(capsys, tmp_path):
     assert len(rows) == 3
     assert all(row.count("n/a") == 8 for row in rows.values())  # 6 ratios, 2 gains
     assert "nan" not in out.lower() and png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, option, value", [
+    (["compare", "--no-bound", "--controllers", "skyhook", "lqr", "skyhook"], "--controllers",
+     "skyhook"),
+    (["damper", "--voltage", "1", "1.0", "--json"], "--voltage", "1"),
+    (["identify", "good.csv", "--fixed", "alpha", "alpha"], "--fixed", "alpha"),
+])
+def test_a_value_repeated_in_a_list_option_is_refused(capsys, argv, option, value):
+    """Before: two rows of one controller in the table and one key in the JSON, and the
+    peak forces of --voltage 1 1 merged into one key."""
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err == f"semiactive: error: argument {option}: {value} is given twice; give each once\n"
