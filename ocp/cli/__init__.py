@@ -56,9 +56,10 @@ __all__ = ["main"]
 
 
 def _one_line(exc: BaseException) -> str:
-    """The exception's message on one line (CasADi's span dozens), at most 500 characters."""
+    """The exception's message on one line (CasADi's span dozens), at most 500 characters:
+    a longer one keeps its start (what failed) and its end (what is needed), ``…`` between."""
     text = " ".join(str(exc).split()) or type(exc).__name__
-    return text if len(text) <= 500 else text[:499] + "\u2026"
+    return text if len(text) <= 500 else text[:250] + "\u2026" + text[-249:]
 
 
 def _user_paths(args) -> dict:

@@ -357,3 +357,14 @@ def test_a_value_repeated_in_a_list_option_is_refused(capsys, argv, option, valu
     code, out, err = run_cli(capsys, *argv)
     assert code == 2 and out == ""
     assert err == f"semiactive: error: argument {option}: {value} is given twice; give each once\n"
+
+
+def test_a_long_message_keeps_its_start_and_what_is_needed(capsys):
+    """Before: ``--duration 1e300`` printed 500 characters of the sample count (a 301-digit
+    number, from ocp.sim.checks) and was cut before it said what to do."""
+    code, _, err = run_cli(capsys, "simulate", "--duration", "1e300")
+    line = err.strip()
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert line.startswith("semiactive: error: a run of ")
+    assert line.endswith("; shorten the run or use a larger dt")
+    assert len(line) <= len("semiactive: error: ") + 500
