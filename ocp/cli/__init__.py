@@ -9,14 +9,16 @@ Exit status and what goes to stderr:
   (an empty file name among them); a ``ValueError`` (every check of the models,
   controllers and simulator raises one, including a run whose arrays would not fit in
   memory); an option that would be ignored (``--voltage`` for a damper without a voltage
-  input, ``--seed`` for a non-ISO road…); a path the user named that cannot be read or
+  input, ``--seed`` for a non-ISO road…); a value repeated in a list option; a run that
+  ends before its step or bump begins; a path the user named that cannot be read or
   written — DATA.csv, ``--out``, ``--plot``, ``--cache-dir`` or ``$SEMIACTIVE_CACHE``,
   anything in or on the way to a folder named — whatever the reason: missing, a folder
   or a device, no permission, a read-only file system, **a full disk** (``cannot write
   PATH: No space left on device``). A full disk is not a typing error, but it is the
   user's to fix, on the path they chose, and nothing is left half-written: the message
   names the path and the old file stays. Outputs are checked before the work starts
-  where they can be (a folder that takes no file, an unknown figure format, ``/dev/full``),
+  where they can be (a folder that takes no file, a figure name without a known format,
+  ``/dev/full``, two outputs of one command that name one file),
   so a long run is not lost to a typo. A stdout that is closed or cannot take the report
   is the same (``cannot write to stdout: …``).
 * **1, internal failure** — one line ``semiactive: internal error while <step>: …``
