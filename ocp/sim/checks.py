@@ -115,7 +115,7 @@ def check_run_memory(vehicle, actuators, controller, n, dt, mode) -> None:
         estimate = getattr(controller, "memory_bytes", None)
         own = int(estimate(vehicle, dt)) if estimate is not None else 0
     needed = run_memory(vehicle, n, controller_bytes=own, mode=mode)
-    count = f"{n:,}" if n < 10 ** 12 else f"{n:.3g}"  # not 300 digits
+    count = f"{n:,}" if n < 10 ** 15 else f"{n:.3g}"  # not 300 digits
     what = f"a run of {count} samples ({n * dt:g} s at dt = {dt:g} s)"
     advice = "shorten the run or use a larger dt"
     if own > needed / 2:
