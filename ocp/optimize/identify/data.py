@@ -34,10 +34,14 @@ _DT_RTOL = 1e-3
 #: beyond 1e154 N).
 _LARGEST = {"x": (10.0, "m", "stroke"), "v": (100.0, "m/s", "piston velocity"),
             "force": (1e7, "N", "damper force")}
-#: range of RMS(v) / RMS(dx/dt) accepted, dx/dt the central differences of x: a unit
-#: slip is a factor of 1e3 or more, while central differences of a sine at 10 samples
-#: a cycle are only 6.5 % short (sin(ω·dt)/(ω·dt)), and noise on x or v adds little
-_V_RATIO = (0.5, 2.0)
+#: range accepted of the slope of ∫v dt against x (both detrended, least squares): a unit
+#: slip is a factor of 100 or more (cm/s, mm/s, ms, ns); integrating v filters its noise,
+#: where differencing x would amplify x's by 1/dt (a quasi-static 0.01 Hz loop sampled at
+#: 1 kHz with 5 µm of noise on x reads 0.3 by differences)
+_V_SLOPE = (0.5, 2.0)
+#: below this correlation of ∫v dt with x the record does not move coherently (a piston
+#: at rest, noise on x and v alone): its slope says nothing of the units
+_V_CORRELATION = 0.9
 
 
 @dataclass(frozen=True)
@@ -132,16 +136,24 @@ def _check_magnitudes(arrs: dict, where: str) -> None:
 
 
 def _check_units(x: np.ndarray, v: np.ndarray, dt: float, where: str) -> None:
-    """Refuse a record whose ``v`` is not ``dx/dt`` (:data:`_V_RATIO`): t, x and v in
-    inconsistent units (a record with ``v = 0`` throughout is left to the motion check)."""
-    rms_v = float(np.sqrt(np.mean(v ** 2)))
-    rms_dxdt = float(np.sqrt(np.mean(np.gradient(x, dt) ** 2)))
-    if rms_v == 0.0 or _V_RATIO[0] * rms_dxdt <= rms_v <= _V_RATIO[1] * rms_dxdt:
+    """Refuse a record whose ``v`` is not ``dx/dt`` (:data:`_V_SLOPE`): t, x and v in
+    inconsistent units (a record whose ``∫v dt`` is a straight line, ``v`` constant or
+    zero, or that does not move coherently, is left to the motion check)."""
+    k = np.arange(x.size, dtype=float)
+
+    def detrended(y):
+        return y - np.polyval(np.polyfit(k, y, 1), k)
+
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)])  # trapezoid
+    xs, s_v = detrended(x), detrended(integral)
+    if not np.any(xs) or not np.any(s_v):
         return
-    ratio = rms_v / rms_dxdt if rms_dxdt > 0.0 else math.inf
-    raise ValueError(f"v{where} is {ratio:.2g} times dx/dt (RMS {rms_v:.3g} against "
-                     f"{rms_dxdt:.3g}, dx/dt from the differences of x over t): are t, x, "
-                     f"v in s, m, m/s?")
+    ratio = float(s_v @ xs / (xs @ xs))  # ∫v dt ≈ ratio · x: v ≈ ratio · dx/dt
+    correlation = float(s_v @ xs / np.sqrt((s_v @ s_v) * (xs @ xs)))
+    if _V_SLOPE[0] <= ratio <= _V_SLOPE[1] or abs(correlation) < _V_CORRELATION:
+        return  # consistent, or a record at rest whose noise says nothing of the units
+    raise ValueError(f"v{where} is {ratio:.2g} times dx/dt (the least-squares slope of its "
+                     f"integral over t against x, both detrended): are t, x, v in s, m, m/s?")
 
 
 def _records(t, x, v, force, voltage, v_max: float | None) -> list:

@@ -148,3 +148,28 @@ def test_ipopt_meeting_a_non_finite_value_prints_nothing(capfd):
         identify("bouc-wen", t, x, v, f, initial={"alpha": 1e300}, refine_initial=False)
     out, err = capfd.readouterr()
     assert (out, err) == ("", "")
+
+
+def test_the_units_check_holds_on_a_slow_noisy_loop_and_a_record_at_rest():
+    """v is compared with x through its integral, which filters noise: by differences of
+    x, a quasi-static 0.01 Hz loop at 1 kHz with 5 µm of noise on x read 0.3 and was
+    refused; a record at rest (noise alone) says nothing of the units and passes it."""
+    from ocp.optimize.identify.data import _records
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 200.0, 1e-3)
+    w = 2 * np.pi * 0.01
+    x = 0.025 * np.sin(w * t) + 5e-6 * rng.standard_normal(t.size)
+    v = 0.025 * w * np.cos(w * t)
+    force = 2e4 * v + 50.0 * np.tanh(v / 1e-3)
+    (record,) = _records(t, x, v, force, None, None)
+    assert record.n == t.size
+    with pytest.raises(ValueError, match=r"v is 1e\+02 times dx/dt"):
+        _records(t, x, 100 * v, force, None, None)
+    with pytest.raises(ValueError, match=r"v is -1 times dx/dt"):  # a sign convention slip
+        _records(t, x, -v, force, None, None)
+    rest_t = t[:5000]
+    rest_x = 1e-5 * rng.standard_normal(rest_t.size)
+    rest_v = 1e-3 * rng.standard_normal(rest_t.size)
+    records = _records([t, rest_t], [x, rest_x], [v, rest_v],
+                       [force, 100.0 + rng.standard_normal(rest_t.size)], None, None)
+    assert [r.n for r in records] == [t.size, rest_t.size]
