@@ -148,9 +148,11 @@ def export_c(vehicle, actuators, controller, directory, *, dt: float = 1e-3,
         As :func:`ocp.sim.simulate.simulate`; the controller must be a compiled law
         (:class:`~controllers.base.Controller`).
     directory : path-like
-        A new or empty folder (created), or one that holds an export: the files that
-        export wrote are replaced (or removed), nothing else is touched
+        A new or empty folder (created), or one that holds an export: a folder holds one
+        export, so the files that export wrote are replaced, and those this one does not
+        write (another ``prefix``'s sources) removed; nothing else is touched
         (:func:`ocp.files.check_owned_folder`; its record is ``.semiactive-export.json``).
+        Export controllers to keep side by side into folders of their own.
     dt : float
         The sample time the code runs at [s].
     integrator, substeps
