@@ -131,7 +131,8 @@ def replacing(path):
         yield tmp
         with open(tmp, "rb+") as fh:  # the data on disk before the name points at it
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; a written file gets the usual mode
+        # mkstemp makes 0600: a replaced file keeps its mode, a new one gets the usual one
+        os.chmod(tmp, path.stat().st_mode & 0o7777 if path.exists() else 0o666 & ~_UMASK)
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)

@@ -258,3 +258,17 @@ def test_codegen_into_a_path_that_is_no_writable_folder_is_bad_input(capsys, req
     code, _, err = _codegen(capsys, target)
     assert code == 2
     assert _one_error_line(err).startswith(f"semiactive: error: cannot write {named}: ")
+
+
+def test_a_replaced_file_keeps_its_mode_and_a_new_one_gets_the_usual(tmp_path):
+    from ocp.files import write_text
+    mine = tmp_path / "table.csv"
+    mine.write_text("old")
+    os.chmod(mine, 0o600)
+    write_text(mine, "new")
+    assert mine.read_text() == "new" and (mine.stat().st_mode & 0o777) == 0o600
+    fresh = tmp_path / "fresh.csv"
+    write_text(fresh, "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (fresh.stat().st_mode & 0o777) == 0o666 & ~mask
