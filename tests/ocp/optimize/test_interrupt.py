@@ -20,39 +20,51 @@ def python_sigint():
     signal.signal(signal.SIGINT, before)
 
 
-def _slow_solver():
+class _FirstIteration:
+    """A stand-in progress bar for IPOPT's iteration callback: its first update sets
+    ``started``."""
+
+    def __init__(self):
+        self.started = threading.Event()
+
+    def update(self, n):
+        self.started.set()
+
+    def set_postfix_str(self, text):
+        pass
+
+
+def _slow_solver(bar):
     """An NLP IPOPT iterates on for seconds (about 1500 iterations, 14 s here): a
-    non-smooth objective and a tolerance it never reaches."""
+    non-smooth objective and a tolerance it never reaches; ``bar`` hears each iteration
+    (the callback is kept on it: CasADi holds no reference)."""
+    bar.callback = _ipopt._Iterations(400, 0, bar)
     x = ca.MX.sym("x", 400)
     f = ca.sum1(ca.fabs(x[1:] - x[:-1] ** 2)) + ca.sum1(ca.fabs(1 - x))
     return ca.nlpsol("slow", "ipopt", {"x": x, "f": f},
                      {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-300,
                       "ipopt.acceptable_iter": 0, "ipopt.max_iter": 3000,
-                      "ipopt.max_cpu_time": 120.0})
-
-
-def _interrupt_every(seconds: float, done: threading.Event) -> threading.Thread:
-    """SIGINT to this process every ``seconds`` until ``done`` (the first may land before
-    the solve starts on a loaded machine; one landing inside it is what is tested)."""
-    def run():
-        while not done.wait(seconds):
-            os.kill(os.getpid(), signal.SIGINT)
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    return thread
+                      "ipopt.max_cpu_time": 120.0,
+                      "iteration_callback": bar.callback})
 
 
 def test_ctrl_c_inside_the_solve_raises_keyboard_interrupt_and_prints_nothing(python_sigint):
-    solver = _slow_solver()
-    err, done = io.StringIO(), threading.Event()
+    """One SIGINT, sent once IPOPT has begun iterating (its callback heard)."""
+    bar = _FirstIteration()
+    solver = _slow_solver(bar)
+
+    def interrupt_once_started():
+        if bar.started.wait(60.0):
+            os.kill(os.getpid(), signal.SIGINT)
+
+    err = io.StringIO()
+    sender = threading.Thread(target=interrupt_once_started, daemon=True)
     start = time.perf_counter()
     with contextlib.redirect_stderr(err):
-        _interrupt_every(0.3, done)
-        try:
-            with pytest.raises(KeyboardInterrupt):
-                _ipopt.solve(solver, x0=0.5)
-        finally:
-            done.set()
+        sender.start()
+        with pytest.raises(KeyboardInterrupt):
+            _ipopt.solve(solver, x0=0.5)
+    sender.join()
     assert time.perf_counter() - start < 60.0
     # IPOPT stopped because of the interrupt, inside its loop
     assert solver.stats()["return_status"] == "NonIpopt_Exception_Thrown"
