@@ -2,8 +2,8 @@
 of ``bench_mr_loop.py``, by the SAME method as ours (``ocp.integrators.implicit``'s
 Rodas4, ``substeps`` steps per sample) on the same model.
 
-State ``X = [xs, ẋs, xu, ẋu, y, z, u_f]`` (car, then Spencer's internal states; DESIGN.md
-§4, ``models/dampers/spencer.py``), with the stroke ``x = xs − xu`` and ``v = ẋs − ẋu``::
+State ``X = [xs, ẋs, xu, ẋu, y, z, u_f]`` (car, then Spencer's internal states,
+``models/dampers/spencer.py``), with the stroke ``x = xs − xu`` and ``v = ẋs − ẋu``::
 
     ẏ   = (α z + c0 v + k0 (x − y)) / (c0 + c1),  α = αa + αb u_f, c0 = c0a + c0b u_f,
                                                    c1 = c1a + c1b u_f

@@ -1,5 +1,5 @@
 """The H2-optimal state feedback with the ISO road's shaping filter in the model: the LQR
-peer of the MPC without preview (DESIGN.md §7).
+peer of the MPC without preview.
 
 The plant is augmented with the road's shaping filter (:mod:`controllers.road_model`),
 one per road input (wheel track), ``ξ = [x; w]``::

@@ -1,4 +1,4 @@
-"""Clipped-optimal LQR from the Riccati solve (thesis §6.1; DESIGN.md §7).
+"""Clipped-optimal LQR from the Riccati solve (thesis §6.1).
 
 The gain minimises ``J = ∫ (xᵀQx + 2xᵀNu + uᵀRu) dt`` for ``ẋ = Ax + Bu``:
 ``K = R⁻¹(BᵀP + Nᵀ)`` with ``P`` from the continuous algebraic Riccati equation

@@ -16,8 +16,8 @@ The acceleration depends on ``u`` (``D_a ≠ 0``), hence the cross term. Default
 follow Bryson's rule with reference values 1 m/s², 5 mm of tyre deflection (counted
 ×0.5), 5 cm of travel and 2 kN of force: our choice, not the thesis'.
 
-:func:`wk_augmented` weights the ISO 2631-1 Wk-filtered acceleration instead (DESIGN.md
-§6): the filter's states join the plant's, so LQR and MPC optimise weighted comfort.
+:func:`wk_augmented` weights the ISO 2631-1 Wk-filtered acceleration instead: the filter's
+states join the plant's, so LQR and MPC optimise weighted comfort.
 """
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The ISO 8608 road as the output of its shaping filter: what a controller without
-preview can know about the road ahead (DESIGN.md §5).
+preview can know about the road ahead.
 
 The class-``k`` displacement PSD ``G_d(n) = G_d(n_0)(n/n_0)^{−2}`` driven at speed ``V``
 is (down to the cut-on ``n_00``) the output of the first-order shaping filter::

@@ -1,4 +1,4 @@
-"""Nonlinear gas (air) spring (thesis §2.2, eqs. 2.1–2.2; DESIGN.md §4).
+"""Nonlinear gas (air) spring (thesis §2.2, eqs. 2.1–2.2).
 
 A fixed mass of ideal gas in a column of constant effective area ``A`` is compressed
 adiabatically, ``P V^γ = P0 V0^γ`` (thesis eq. 2.3) with ``V = A (L0 − δ)`` (eq. 2.5),
@@ -24,8 +24,8 @@ and its stiffness::
 
     k(δ) = dF/dδ = P0 γ A L0^γ / (L0 − δ)^(γ+1)                  (k(0) = P0 γ A / L0)
 
-**Exponent convention (differs from the thesis and DESIGN.md §4).** The thesis' eq. 2.2
-and DESIGN.md print ``k = P0 γ A L0 / (L0 − x)^(γ+1)``: ``L0`` to the first power. That
+**Exponent convention (differs from the thesis).** The thesis' eq. 2.2
+prints ``k = P0 γ A L0 / (L0 − x)^(γ+1)``: ``L0`` to the first power. That
 is dimensionally inconsistent (it has units N/m^γ, not N/m) and does not follow from the
 thesis' own derivation, whose eq. 2.8 ``k = P0 γ A² V0^γ / V^(γ+1)`` with ``V0 = A L0``,
 ``V = A (L0 − x)`` gives ``L0^γ`` in the numerator, as here. The two agree only when

@@ -2,7 +2,7 @@
 
 :func:`numpy_closed_loop` is an independent path to what :func:`ocp.simulate` computes
 for a linear car with ideal actuators: the exact discretisation stepped in a numpy loop,
-the demand clipped into the dissipative domain by its definition (DESIGN.md §4), the
+the demand clipped into the dissipative domain by its definition, the
 outputs from the linear output map. It shares only the discretisation (itself checked
 against scipy's ``solve_ivp``) with the compiled loop.
 """
@@ -57,7 +57,7 @@ def rms(a: np.ndarray) -> float:
 
 
 def reference_metrics(vehicle, outputs: dict, u: np.ndarray, dt: float) -> dict:
-    """DESIGN.md §6's metrics of a recorded run, each written out in numpy over the whole
+    """The metrics of a recorded run (ocp.sim.metrics), each written out in numpy over the whole
     arrays: the independent check of the streaming accumulator of ``ocp.sim.metrics``
     (the Wk filter here is ``WeightingFilter.apply``: modal ``lfilter`` recursions)."""
     from models.comfort import vdv, wk_filter

@@ -27,3 +27,14 @@ def test_every_test_the_fault_table_names_exists():
                                                         re.MULTILINE)}
         named = set(re.findall(r"::(test_\w+)", row))
         assert named <= defined, f"{sorted(named - defined)} not in {[f.name for f in files]}"
+
+
+def test_the_users_docs_cite_only_what_the_repository_holds():
+    """README, notebooks and the packages' docstrings cite no file of the developers'
+    shared folder (DESIGN.md, STYLE.md): a user has only the repository."""
+    sources = [p for package in ("models", "controllers", "ocp")
+               for p in sorted((ROOT / package).rglob("*.py"))]
+    for path in [ROOT / "README.md", *sorted((ROOT / "notebooks").glob("*.ipynb")), *sources]:
+        text = path.read_text()
+        for name in ("DESIGN.md", "STYLE.md"):
+            assert name not in text, f"{path.name} cites {name}"

@@ -1,4 +1,4 @@
-"""The architecture of DESIGN.md §2, checked on the source: imports point down the layers,
+"""The architecture (README, "What is in it"), checked on the source: imports point down the layers,
 no module imports itself back through a circle, and no computing module imports plots."""
 import ast
 from pathlib import Path

@@ -2,7 +2,7 @@
 
 Labels are stored as integers ``−3 … 3`` for ``NB NM NS ZE PS PM PB``; ``RULES[i][j]`` is
 the force label for body position label ``i − 3`` and body velocity label ``j − 3``.
-Sign convention (DESIGN.md §3): the force acts upward on the body, so a body that is low
+Sign convention: the force acts upward on the body, so a body that is low
 and moving down (NB, NB) is pushed up (PB) and one that is high and moving up (PB, PB) is
 pushed down (NB) — which is how Table 6.1 reads.
 """
@@ -19,7 +19,7 @@ _L = {name: k - 3 for k, name in enumerate(LABELS)}
 NB, NM, NS, ZE, PS, PM, PB = (_L[n] for n in LABELS)
 
 #: Table 6.1 of the thesis as printed (rows: position NB…PB, columns: velocity NB…PB).
-#: Rule 25 (ZE, ZE) is missing from the print; it is ZE (DESIGN.md §7).
+#: Rule 25 (ZE, ZE) is missing from the print; it is ZE.
 TABLE_6_1_AS_PRINTED = (
     (PB, PB, PB, PM, PM, PS, ZE),  # rules 1–7    position NB
     (PB, PB, PM, PM, PS, ZE, NS),  # rules 8–14   position NM

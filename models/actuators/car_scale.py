@@ -1,6 +1,6 @@
 """A laboratory MR damper put into a car: its force scale, and the car's parallel damping.
 
-**Force scale** (a documented choice; DESIGN.md §4 asks for one). The published parameter
+**Force scale** (a documented choice). The published parameter
 sets describe laboratory dampers of ~1.7–2 kN. Each model's peak force on Spencer's
 validation stroke (2.5 Hz × 1.5 cm, top voltage) is brought to what the ideal actuator at
 ``b_max`` delivers at that stroke's peak velocity, ``b_max · 2π·2.5 Hz·0.015 m``

@@ -1,4 +1,4 @@
-"""The ideal semi-active actuator: the dissipative domain (thesis Figs. 3.32–3.33; DESIGN.md §4).
+"""The ideal semi-active actuator: the dissipative domain (thesis Figs. 3.32–3.33).
 
 The controllable force can only oppose the relative motion, ``u = −b·v_rel`` with
 ``b ∈ [b_min, b_max]``. A demanded force ``u*`` is delivered as the nearest force in

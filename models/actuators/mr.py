@@ -1,4 +1,4 @@
-"""An MR damper as the car's semi-active actuator (thesis §3, DESIGN.md §4).
+"""An MR damper as the car's semi-active actuator (thesis §3).
 
 Unlike the ideal actuator (:mod:`models.actuators.ideal`), whose force is held over a sample,
 the MR damper's force follows its internal states, which evolve with the car: the

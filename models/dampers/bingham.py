@@ -1,4 +1,4 @@
-"""Bingham MR-damper model (thesis §3.1, Table 3.1; DESIGN.md §4).
+"""Bingham MR-damper model (thesis §3.1, Table 3.1).
 
     F = fc·sgn(ẋ) + c0·ẋ + f0
 

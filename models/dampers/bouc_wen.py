@@ -1,4 +1,4 @@
-"""Bouc-Wen MR-damper model (thesis §3.2, Table 3.2; DESIGN.md §4).
+"""Bouc-Wen MR-damper model (thesis §3.2, Table 3.2).
 
     F = c0·ẋ + k0·(x − x0) + α·z
     ż = −γ·|ẋ|·z·|z|^(n−1) − β·ẋ·|z|^n + A·ẋ

@@ -1,5 +1,5 @@
 """Spencer (modified Bouc-Wen) MR-damper model (thesis §3.3, Table 3.3; Spencer et
-al. 1997; DESIGN.md §4).
+al. 1997).
 
     F   = c1·ẏ + k1·(x − x0)
     ẏ   = (α·z + c0·ẋ + k0·(x − y)) / (c0 + c1)

@@ -1,4 +1,4 @@
-"""Two-degree-of-freedom quarter car (thesis §5.1, Table 5.1; DESIGN.md §3).
+"""Two-degree-of-freedom quarter car (thesis §5.1, Table 5.1).
 
 Sign-corrected equations of motion (displacements upward from static equilibrium,
 ``u`` acts upward on the sprung mass and downward on the unsprung mass)::

@@ -1,4 +1,4 @@
-"""Three-degree-of-freedom quarter car with a seat (thesis §5.4, Table 5.3; DESIGN.md §3).
+"""Three-degree-of-freedom quarter car with a seat (thesis §5.4, Table 5.3).
 
 State ``[xp, ẋp, xs, ẋs, xu, ẋu]``, forces ``[us, up]`` (suspension damper, seat damper)::
 

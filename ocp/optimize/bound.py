@@ -2,7 +2,7 @@
 
 With the whole road known in advance, the damping coefficients at every sample are the
 decisions of one nonlinear program (:mod:`ocp.optimize.bound_nlp`), solved with IPOPT
-through CasADi (DESIGN.md §7). IPOPT gets the exact Hessian of the Lagrangian
+through CasADi. IPOPT gets the exact Hessian of the Lagrangian
 (limited-memory BFGS needs many times the iterations: ``benchmarks/bench_bound.py``).
 
 The force is held over each sample and the road is a first-order hold, exactly as in

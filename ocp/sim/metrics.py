@@ -1,4 +1,4 @@
-"""Ride-comfort and road-holding metrics of a run (DESIGN.md §6), accumulated sample by
+"""Ride-comfort and road-holding metrics of a run, accumulated sample by
 sample.
 
 All are computed over the whole run from samples every ``dt`` seconds, in SI units:

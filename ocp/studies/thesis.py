@@ -15,7 +15,7 @@ ROAD_TITLES = {"step": "Step", "bump": "Bump", "sine": "Sine wave", "iso_c": "Ro
 
 #: thesis Tables 7.1–7.4 (quarter car) and 7.6–7.9 (seat): RMS acceleration [m/s²]
 #: (body; seat for the seat model) and RMS tyre deflection [m]; the seat tables'
-#: passive column is the quarter car's (DESIGN.md §3)
+#: passive column is the quarter car's
 THESIS = {
     "quarter_car": {
         "step": {"passive": (0.8295, 3.359e-3), "lqr": (0.6655, 3.170e-3), "fuzzy": (0.6851, 2.866e-3)},

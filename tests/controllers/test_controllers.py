@@ -134,7 +134,7 @@ def test_semi_active_laws_demand_dissipative_forces(vehicle, name):
 def test_the_actuator_projects_ideal_force_demands_onto_the_dissipative_domain(vehicle, name):
     """These laws demand forces the damper cannot always give (the property that makes the
     clip matter: some demands push); the actuator delivers the nearest dissipative force,
-    ``−clip(−u*/v, b_min, b_max)·v`` (DESIGN.md §4), computed here independently."""
+    ``−clip(−u*/v, b_min, b_max)·v``, computed here independently."""
     acts = vehicle.default_actuators()
     b_min = np.array([a.b_min for a in acts])
     b_max = np.array([a.b_max for a in acts])

@@ -1,4 +1,4 @@
-"""The ideal semi-active actuator: dissipative domain (DESIGN.md §4)."""
+"""The ideal semi-active actuator: dissipative domain."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -20,7 +20,7 @@ def test_delivered_force_is_dissipative_and_bounded(u, v):
 
 
 def test_clipping_matches_coefficient_form():
-    """u = −clip(−u*/v, b_min, b_max)·v for v ≠ 0 (DESIGN.md §4)."""
+    """u = −clip(−u*/v, b_min, b_max)·v for v ≠ 0."""
     a = SemiActiveActuator(b_min=300.0, b_max=4000.0)
     f = a.function()
     rng = np.random.default_rng(0)

@@ -1,4 +1,4 @@
-"""The nonlinear gas spring (thesis eqs. 2.1–2.2, DESIGN.md §4) and the quarter car with it."""
+"""The nonlinear gas spring (thesis eqs. 2.1–2.2) and the quarter car with it."""
 import casadi as ca
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Plants: the sign-corrected equations (DESIGN.md §3), linearisation and validation."""
+"""Plants: the sign-corrected equations, linearisation and validation."""
 import numpy as np
 import pytest
 

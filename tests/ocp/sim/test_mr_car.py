@@ -146,7 +146,7 @@ def test_explicit_rk4_is_refused_at_a_step_the_stiff_damper_cannot_take(spencer_
     with pytest.raises(ValueError, match=r"unstable with the explicit rk4 .*substeps >= (\d+)") as err:
         simulate(ISO8608Road(), car, actuators=acts, duration=0.2, integrator="rk4")
     needed = int(str(err.value).split("substeps >= ")[1].split(")")[0])
-    assert 25 <= needed <= 40  # DESIGN.md §4: RK4 needs h < ~3e-5 s at 1 m/s
+    assert 25 <= needed <= 40  # RK4 needs h < ~3e-5 s at 1 m/s
     rk4 = simulate(ISO8608Road(), car, actuators=acts, duration=0.2, integrator="rk4",
                    substeps=needed)
     rodas = simulate(ISO8608Road(), car, actuators=acts, duration=0.2)
