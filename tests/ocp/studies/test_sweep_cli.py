@@ -132,7 +132,10 @@ def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, back
     with one line on stderr and the parts left; the same command again (on the other
     backend) completes the table."""
     pytest.importorskip("distributed")  # either way uses both backends
-    args = [*SMALL_ARGS[:-4], "--seeds", "60", "--duration", "3", "--task-runs", "4"]
+    # runs of 20 s: the 178 tasks left after the second part take seconds, so the interrupt
+    # lands before the sweep ends however the machine schedules this test (at 3 s they took
+    # under a second, and a loaded CI machine once saw the sweep finish first: exit 0)
+    args = [*SMALL_ARGS[:-4], "--seeds", "60", "--duration", "20", "--task-runs", "4"]
     out = tmp_path / "r.parquet"
     cmd = [sys.executable, "-m", "ocp.cli", *args, "--out", str(out), "--json"]
     proc = subprocess.Popen(cmd + ["--backend", backend], cwd=tmp_path, stdout=subprocess.PIPE,
@@ -154,7 +157,7 @@ def test_ctrl_c_then_the_same_command_gives_the_undisturbed_table(tmp_path, back
     again = subprocess.run(cmd + ["--backend", other], cwd=tmp_path, capture_output=True,
                            text=True, timeout=300)
     assert again.returncode == 0, again.stderr
-    expected = run_sweep(small(seeds=60, duration=3.0))
+    expected = run_sweep(small(seeds=60, duration=20.0))
     pd.testing.assert_frame_equal(read_table(out), expected, check_exact=True)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.parquet"]
 
